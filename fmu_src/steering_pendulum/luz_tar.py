@@ -19,7 +19,7 @@ def luz(x, a):
 
 def sgn(x):
     """Sign as -1.0, 0.0 or 1.0."""
-    return (x > 0) - (x < 0) + 0.0
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 def tar(v, a):

@@ -70,6 +70,7 @@ class Pendulum:
         """Advance from ``current_time`` to ``current_time + step_size`` (s)."""
         if not self.initialized:
             raise StepError("do_step called before initialization")
+        current_time, step_size = float(current_time), float(step_size)
         if not (math.isfinite(current_time) and math.isfinite(step_size)):
             raise StepError(f"communication point {current_time!r} and step size {step_size!r} must be finite")
         if step_size <= 0.0:

@@ -1,0 +1,237 @@
+"""Build ``SteeringPendulum.fmu`` (FMI 2.0 co-simulation) with pythonfmu.
+
+pythonfmu packs the binding ``steering_pendulum/fmi2slave.py`` and the
+``steering_pendulum`` package into ``resources/``; this script then finishes
+the modelDescription.xml that pythonfmu leaves short (units, min/max,
+InitialUnknowns), adds ``documentation/index.html``, all generated from
+``steering_pendulum.parameters``, and rewrites the archive so that the same
+sources give the same bytes: sorted entries, fixed timestamps, a GUID that
+is a hash of the content and no generation date (unless SOURCE_DATE_EPOCH is
+set, which then fixes both).
+
+Usage: ``python build_fmu.py [--dest DIR]`` writes ``DIR/SteeringPendulum.fmu``
+(default ``dist``); ``from build_fmu import build`` does the same.
+"""
+
+import argparse
+import contextlib
+import datetime
+import hashlib
+import html
+import os
+import sys
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from pythonfmu import FmuBuilder
+
+# From a checkout, package the sources beside this script, not an installed
+# copy that may be older.
+_CHECKOUT_SOURCES = Path(__file__).resolve().parent / "fmu_src"
+if _CHECKOUT_SOURCES.is_dir():
+    sys.path.insert(0, str(_CHECKOUT_SOURCES))
+
+import steering_pendulum  # noqa: E402
+from steering_pendulum.parameters import INPUTS, OUTPUTS, PARAMETERS  # noqa: E402
+
+MODEL_NAME = "SteeringPendulum"
+PACKAGE_DIR = Path(steering_pendulum.__file__).resolve().parent
+VARIABLES = {**PARAMETERS, **INPUTS, **OUTPUTS}
+
+# SI base-unit exponents of every unit the variable table uses (rad is a
+# base unit of its own in FMI 2.0).
+BASE_UNITS = {
+    "rad": {"rad": 1},
+    "rad/s": {"s": -1, "rad": 1},
+    "s": {"s": 1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+}
+
+EQUATIONS = """\
+luz(x, a) = x - a  if x > a,  0  if |x| <= a,  x + a  if x < -a    (freeplay dead zone)
+
+M_w(t)    = luz(M_w0*sin(omega*t + phi), luz_gen) + M_ext           (M_ext held over a step)
+M_spring  = k*luz(alpha, alpha_0)
+
+slipping (alpha_dot != 0):
+    J*alpha_ddot = M_w - M_spring - mu*alpha_dot - M_TK0*sgn(alpha_dot)
+stuck (alpha_dot == 0):
+    J*alpha_ddot = luz(M_w - M_spring, M_TS0)
+    i.e. the wheel stays stuck while |M_w - M_spring| <= M_TS0 and breaks away towards
+    sgn(M_w - M_spring) when the static friction moment is exceeded."""
+
+
+def build(dest="dist"):
+    """Build the FMU into directory ``dest``.
+
+    Returns
+    -------
+    pathlib.Path
+        Path of ``dest/SteeringPendulum.fmu``.
+    """
+    target = Path(dest) / f"{MODEL_NAME}.fmu"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="build_fmu_") as tmp:
+        with _import_state_restored():
+            raw = FmuBuilder.build_FMU(PACKAGE_DIR / "fmi2slave.py", dest=tmp, project_files=[PACKAGE_DIR],
+                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        with zipfile.ZipFile(raw) as zf:
+            entries = {name: zf.read(name) for name in zf.namelist() if "__pycache__" not in name}
+    root = ET.fromstring(entries.pop("modelDescription.xml"))
+    complete_model_description(root)
+    entries["documentation/index.html"] = documentation().encode("utf-8")
+    entries["modelDescription.xml"] = _with_content_guid(root, entries)
+    _write_zip(target, entries)
+    return target
+
+
+@contextlib.contextmanager
+def _import_state_restored():
+    # pythonfmu puts the script's folder first on sys.path and imports the
+    # script as the top-level module "fmi2slave"; undo both so that this
+    # process can later load the built FMU's own copy.
+    path, had_module = list(sys.path), "fmi2slave" in sys.modules
+    try:
+        yield
+    finally:
+        sys.path[:] = path
+        if not had_module:
+            sys.modules.pop("fmi2slave", None)
+
+
+def complete_model_description(root):
+    """Add to pythonfmu's modelDescription what it cannot express.
+
+    UnitDefinitions, the unit and min/max of each variable, the
+    InitialUnknowns, and no generation date unless SOURCE_DATE_EPOCH is set.
+    """
+    root.attrib.pop("generationDateAndTime")
+    if "SOURCE_DATE_EPOCH" in os.environ:
+        root.set("generationDateAndTime", _source_date().strftime("%Y-%m-%dT%H:%M:%SZ"))
+    root.insert(list(root).index(root.find("CoSimulation")) + 1, _unit_definitions())
+    for scalar in root.find("ModelVariables"):
+        spec = VARIABLES[scalar.get("name")]
+        typed = scalar[0]
+        if spec.unit:
+            typed.set("unit", spec.unit)
+        for attribute, value in (("min", spec.minimum), ("max", spec.maximum)):
+            if value is not None:
+                typed.set(attribute, _xml_number(value, spec.type))
+    structure = root.find("ModelStructure")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for unknown in structure.find("Outputs"):
+        ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+
+
+def _unit_definitions():
+    definitions = ET.Element("UnitDefinitions")
+    for unit in dict.fromkeys(spec.unit for spec in VARIABLES.values() if spec.unit):
+        element = ET.SubElement(definitions, "Unit", name=unit)
+        ET.SubElement(element, "BaseUnit", {base: str(exponent) for base, exponent in BASE_UNITS[unit].items()})
+    return definitions
+
+
+def _xml_number(value, type_):
+    # Same notation as pythonfmu's start values: 16 significant digits.
+    return str(int(value)) if type_ == "Integer" else f"{value:.16g}"
+
+
+def _source_date():
+    return datetime.datetime.fromtimestamp(int(os.environ["SOURCE_DATE_EPOCH"]), datetime.timezone.utc)
+
+
+def _with_content_guid(root, entries):
+    """Serialised modelDescription whose guid is a hash of the whole FMU content."""
+    root.set("guid", "")
+    ET.indent(root)
+    digest = hashlib.sha256(ET.tostring(root, encoding="UTF-8"))
+    for name in sorted(entries):
+        digest.update(name.encode("utf-8") + b"\0" + entries[name])
+    root.set("guid", str(uuid.uuid5(uuid.NAMESPACE_URL, f"urn:sha256:{digest.hexdigest()}")))
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _write_zip(target, entries):
+    date_time = _source_date().timetuple()[:6] if "SOURCE_DATE_EPOCH" in os.environ else (1980, 1, 1, 0, 0, 0)
+    with zipfile.ZipFile(target, "w") as zf:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=date_time)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.create_system = 3  # Unix, whatever the build platform
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            zf.writestr(info, entries[name], compresslevel=9)
+
+
+def documentation():
+    """documentation/index.html: the equations and the table of variables."""
+    rows = "\n".join(_variable_row(spec) for spec in VARIABLES.values())
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{MODEL_NAME}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; line-height: 1.4; }}
+table {{ border-collapse: collapse; }}
+th, td {{ border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: left; vertical-align: top; }}
+td.number {{ text-align: right; }}
+pre {{ background: #f6f6f6; padding: 0.8em; }}
+</style>
+</head>
+<body>
+<h1>{MODEL_NAME}</h1>
+<p>Torsional pendulum of a motorcycle steering system with angular freeplay and stick-slip
+friction: eq. (14) of D. Żardecki and A. Dębowski, "Method of analysing torsional vibrations in
+the motorcycle steering system in the phase plane", Archiwum Motoryzacji 76(2), 2017. The wheel of
+inertia J sits on an elastic shaft of stiffness k mounted with freeplay 2*alpha_0; its bearing has
+viscous damping mu and dry friction (kinetic M_TK0, static M_TS0).</p>
+<p>The FMU implements the following equations:</p>
+<pre>
+{html.escape(EQUATIONS)}
+</pre>
+<p>Solver 0 (<code>exact</code>, the default) locates the zero-velocity crossings, the freeplay
+edges, breakaway and the generator's switching instants in time inside a communication step, and
+solves each mode in closed form, so the result does not depend on the communication step size;
+its breakaway threshold is max(M_TS0, M_TK0), the exact (Filippov) solution when M_TS0 &lt; M_TK0.
+Solver 1 (<code>karnopp</code>) is the paper's Simulink scheme: a fixed internal step
+<code>h_karnopp</code>, with |alpha_dot| &lt;= epsilon treated as stuck and the velocity reset
+("hard zeroing").</p>
+<p>A bad parameter or input value makes fmi2SetReal / fmi2SetInteger fail (pythonfmu reports
+fmi2Fatal) with a log message that names the variable and its allowed range; a step that cannot be
+taken (step size &lt;= 0, not finite, not at the FMU's time) returns fmi2Discard with a message.
+FMU state get/set and serialisation are supported.</p>
+<h2>Variables</h2>
+<table>
+<tr><th>Variable</th><th>Start</th><th>Unit</th><th>Causality</th><th>Variability</th>
+<th>Allowed</th><th>Description</th></tr>
+{rows}
+</table>
+</body>
+</html>
+"""
+
+
+def _variable_row(spec):
+    start = "" if spec.causality == "output" else repr(spec.start)
+    allowed = spec.allowed() if spec.causality != "output" else ""
+    cells = (f"<td>{spec.name}</td>", f'<td class="number">{start}</td>', f"<td>{spec.unit or ''}</td>",
+             f"<td>{spec.causality}</td>", f"<td>{spec.variability}</td>", f"<td>{html.escape(allowed)}</td>",
+             f"<td>{html.escape(spec.description)}</td>")
+    return "<tr>" + "".join(cells) + "</tr>"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dest", default="dist", help="output directory (default: dist)")
+    print(build(parser.parse_args(argv).dest))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,174 @@
+"""FMI 2.0 co-simulation binding of :class:`steering_pendulum.model.Pendulum`.
+
+The only module that imports pythonfmu. It maps FMI variables (named and
+typed by ``parameters.py``) onto one ``Pendulum`` and translates errors into
+FMI statuses:
+
+- a bad parameter or input value: the ParameterError message is logged with
+  status error and re-raised, which pythonfmu 0.7 reports as fmi2Fatal from
+  fmi2SetReal/fmi2SetInteger (it has no other way to fail a setter);
+- a step that cannot be taken: the StepError message is logged with status
+  error and ``do_step`` returns False, i.e. fmi2Discard.
+
+pythonfmu's C++ loader finds the class in this file by a regular expression on
+its ``class`` line, so that line must keep the form ``class X(Fmi2Slave):``.
+"""
+
+import ctypes
+import functools
+import json
+import traceback
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+from steering_pendulum.model import Pendulum, StepError
+from steering_pendulum.parameters import INPUTS, OUTPUTS, PARAMETERS, ParameterError
+
+_SCALAR_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+
+# pythonfmu's C++ side (PySlaveInstance::handle_py_exception) releases its
+# references to the instance, its class and its log queue on every Python
+# exception it catches, then keeps using them and releases them again on
+# reset or free: without help the next FMI call uses freed memory and crashes
+# the host. One extra reference to each, taken before every exception that
+# is raised towards the host, balances the count exactly.
+_incref = ctypes.pythonapi.Py_IncRef
+_incref.argtypes = [ctypes.py_object]
+_incref.restype = None
+
+
+class HostError(RuntimeError):
+    """An error already logged for the host; pythonfmu reports it as fmi2Fatal."""
+
+
+def _entry_point(method):
+    """Turn any unexpected exception of an FMI entry point into a logged HostError.
+
+    An exception that reaches pythonfmu unlogged would give the host a bare
+    fmi2Fatal (and, see above, a crash on the next call).
+    """
+    @functools.wraps(method)
+    def guarded(self, *args):
+        try:
+            return method(self, *args)
+        except HostError:
+            raise
+        except Exception as e:
+            self._fail(f"internal error in {method.__name__}: {e!r}\n{traceback.format_exc()}")
+    return guarded
+
+
+def _getter(type_):
+    """get_<type> through the table of ``type_``: a missing entry is a wrong valueReference."""
+    @_entry_point
+    def get(self, vrs):
+        getters = self._getters[type_]
+        try:
+            return [getters[vr]() for vr in vrs]
+        except KeyError as e:
+            self._fail(f"valueReference {e.args[0]} is not a {type_} variable of SteeringPendulum")
+    return get
+
+
+def _setter(type_):
+    """set_<type> through the table of ``type_``; a bad value fails with its ParameterError."""
+    @_entry_point
+    def set_(self, vrs, values):
+        setters = self._setters[type_]
+        try:
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+        except KeyError as e:
+            self._fail(f"valueReference {e.args[0]} is not a settable {type_} variable of SteeringPendulum")
+        except ParameterError as e:
+            self._fail(str(e))
+    return set_
+
+
+class SteeringPendulum(Fmi2Slave):
+    """The steering pendulum (paper eq. 14) as an FMI 2.0 co-simulation slave."""
+
+    description = ("Torsional pendulum of a motorcycle steering system with angular freeplay "
+                   "and stick-slip friction (Zardecki and Debowski 2017, eq. 14), solved "
+                   "exactly between located events")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.model = Pendulum()
+        self._start_time = 0.0
+        # Per FMI type: value reference -> getter / setter. Looking a value
+        # reference up in the table of its type is also the type check.
+        self._getters = {"Real": {}, "Integer": {}, "Boolean": {}, "String": {}}
+        self._setters = {"Real": {}, "Integer": {}, "Boolean": {}, "String": {}}
+        for spec in (*PARAMETERS.values(), *INPUTS.values(), *OUTPUTS.values()):
+            self._register(spec)
+
+    def _register(self, spec):
+        getter = functools.partial(self.model.get, spec.name)
+        setter = None if spec.causality == "output" else functools.partial(self.model.set, spec.name)
+        self.register_variable(_SCALAR_CLASSES[spec.type](
+            spec.name, causality=Fmi2Causality[spec.causality], variability=Fmi2Variability[spec.variability],
+            description=spec.description, getter=getter, setter=setter))
+        vr = len(self.vars) - 1
+        self._getters[spec.type][vr] = getter
+        if setter is not None:
+            self._setters[spec.type][vr] = setter
+
+    def _log_error(self, message):
+        # FMI 2.0 log messages are printf formats: a literal % must be doubled.
+        self.log(message.replace("%", "%%"), Fmi2Status.error)
+
+    def _fail(self, message):
+        """Log ``message`` with status error and raise it to the host (fmi2Fatal)."""
+        self._log_error(message)
+        for obj in (self, type(self), self.log_queue):
+            _incref(obj)
+        # pythonfmu logs the exception's repr as a printf format too.
+        raise HostError(message.replace("%", "%%"))
+
+    # pythonfmu's own getters and setters check isinstance per variable and
+    # raise TypeError (fatal) on a wrong type; these look the value reference
+    # up in the table of their type instead, at no extra cost.
+    get_real, get_integer, get_boolean, get_string = map(_getter, ("Real", "Integer", "Boolean", "String"))
+    set_real, set_integer, set_boolean, set_string = map(_setter, ("Real", "Integer", "Boolean", "String"))
+
+    @_entry_point
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time = start_time
+
+    @_entry_point
+    def exit_initialization_mode(self):
+        try:
+            self.model.initialize(self._start_time)
+        except (ParameterError, StepError) as e:
+            self._fail(str(e))
+
+    @_entry_point
+    def do_step(self, current_time, step_size):
+        try:
+            self.model.do_step(current_time, step_size)
+        except StepError as e:
+            self._log_error(str(e))
+            return False
+        return True
+
+    @_entry_point
+    def _get_fmu_state(self):
+        return self.model.get_state()
+
+    @_entry_point
+    def _set_fmu_state(self, state):
+        if "unreadable" in state:
+            self._fail(f"cannot restore an unreadable FMU state: {state['unreadable']}")
+        self.model.set_state(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        # There is no instance here to report through: an unreadable state
+        # fails when it is set.
+        try:
+            return json.loads(state.decode("utf-8"))
+        except ValueError as e:
+            return {"unreadable": repr(e)}

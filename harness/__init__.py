@@ -1,0 +1,1 @@
+"""Harness of the steering-pendulum FMU: driver and phase-plane analyses."""

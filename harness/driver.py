@@ -1,0 +1,273 @@
+"""Lean fmpy driver for the SteeringPendulum FMI 2.0 co-simulation FMU.
+
+One :class:`FmuRunner` reads the model description and extracts the FMU once,
+instantiates one ``fmpy.fmi2.FMU2Slave`` and reuses it for every run with
+``fmi2Reset``. The stepping loop calls ``fmi2DoStep`` and one ``fmi2Get<Type>``
+per output type with pre-built ctypes arguments, which costs a few
+microseconds per step where ``fmpy.simulate_fmu`` costs tens.
+
+Errors reported by the FMU are raised as :class:`FmuError`, whose message is
+the text the FMU logged::
+
+    with FmuRunner("dist/SteeringPendulum.fmu") as runner:
+        result = runner.run({"alpha_0": 0.0}, t_stop=20.0, step_size=1e-3)
+        result["time"], result["alpha"], result["alpha_dot"]
+"""
+
+import contextlib
+import ctypes
+import math
+import shutil
+
+import numpy as np
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
+                       fmi2ValueReference)
+from fmpy.logging import addLoggerProxy
+
+DEFAULT_OUTPUTS = ("alpha", "alpha_dot")
+
+# Per FMI type: the ctypes element type and the numpy dtype it is recorded as.
+_TYPES = {"Real": (fmi2Real, float), "Integer": (fmi2Integer, int), "Boolean": (fmi2Boolean, bool)}
+
+
+class FmuError(RuntimeError):
+    """An FMI call returned discard, error or fatal.
+
+    Attributes
+    ----------
+    function : str
+        The FMI function, e.g. ``"fmi2SetReal"``.
+    status : int
+        Its return status (2 discard, 3 error, 4 fatal).
+    messages : list of str
+        What the FMU logged during the failing driver call.
+    """
+
+    def __init__(self, call_error, messages):
+        self.function, self.status, self.messages = call_error.function, call_error.status, list(messages)
+        super().__init__(f"{call_error} The FMU logged: " + ("\n".join(self.messages) or "nothing"))
+
+
+class FmuRunner:
+    """One reusable instance of an FMI 2.0 co-simulation FMU.
+
+    Parameters
+    ----------
+    fmu_path : str or path-like
+        The ``.fmu`` file.
+    instance_name : str, optional
+        FMI instance name (default: the model identifier).
+
+    Use it as a context manager, or call :meth:`close`, to terminate and
+    free the instance and delete the extracted files.
+
+    Attributes
+    ----------
+    fmu : fmpy.fmi2.FMU2Slave
+        The instance, for calls the runner does not wrap (FMU state).
+    variables : dict
+        fmpy's model variables by name.
+    log : list of (int, str)
+        Status and text of what the FMU logged during the last runner call.
+    unzip_dir : str
+        Where the FMU is extracted.
+    """
+
+    def __init__(self, fmu_path, instance_name=None):
+        self.model_description = read_model_description(str(fmu_path))
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+        self.log = []  # (status, message) logged by the FMU since the current driver call began
+        self.unzip_dir = extract(str(fmu_path))
+        identifier = self.model_description.coSimulation.modelIdentifier
+        self.fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=identifier, instanceName=instance_name or identifier)
+        self._callbacks = self._make_callbacks()
+        # Without loggingOn pythonfmu's logger drops every message.
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self._fresh = True
+
+    def _make_callbacks(self):
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # The FMI logger is variadic (printf-style); fmpy's C proxy formats the
+        # message before it reaches the Python callback.
+        addLoggerProxy(ctypes.byref(callbacks))
+        return callbacks
+
+    def _on_log(self, _environment, _instance, status, _category, message):
+        self.log.append((status, (message or b"").decode("utf-8", "replace")))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        """Terminate and free the instance, delete the extracted FMU."""
+        if self.fmu is None:
+            return
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass  # terminating after a failed step may be refused; freeing is what matters
+        self.fmu.freeInstance()
+        self.fmu = None
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def run(self, parameters, t_stop, step_size, M_ext=None, outputs=DEFAULT_OUTPUTS, start_time=0.0):
+        """Simulate from ``start_time`` to ``t_stop`` with a fixed communication step.
+
+        Parameters
+        ----------
+        parameters : dict
+            Start values by variable name (other variables keep theirs).
+        t_stop, step_size : float
+            Stop time and communication step (s); ``t_stop - start_time``
+            must be a whole number of steps.
+        M_ext : array-like or callable, optional
+            The input ``M_ext`` per step (held over the step, FMI 2.0): one
+            value per step, or a function of the communication time.
+        outputs : sequence of str
+            Variables to record.
+        start_time : float
+            Start time (s).
+
+        Returns
+        -------
+        dict of numpy.ndarray
+            ``"time"`` and each output, at ``start_time`` and after every step.
+        """
+        self.start(parameters, start_time)
+        return self.advance(start_time, t_stop, step_size, M_ext, outputs)
+
+    def start(self, parameters, start_time=0.0):
+        """Reset (if used before), set ``parameters`` and initialize at ``start_time``."""
+        with self._fmi_calls():
+            if not self._fresh:
+                self.fmu.reset()
+            self._fresh = False
+            self.fmu.setupExperiment(startTime=start_time)
+            self.fmu.enterInitializationMode()
+            for name, value in parameters.items():
+                self._set(name, value)
+            self.fmu.exitInitializationMode()
+
+    def set(self, name, value):
+        """Set one variable by name (type from the model description)."""
+        with self._fmi_calls():
+            self._set(name, value)
+
+    def _set(self, name, value):
+        variable = self._variable(name)
+        getattr(self.fmu, f"set{variable.type}")([variable.valueReference], [value])
+
+    def step(self, current_time, step_size):
+        """One ``fmi2DoStep`` from ``current_time``, the FMU's own checks only."""
+        with self._fmi_calls():
+            self.fmu.doStep(current_time, step_size)
+
+    def advance(self, t_start, t_stop, step_size, M_ext=None, outputs=DEFAULT_OUTPUTS):
+        """Continue an initialized run from ``t_start`` (the FMU's current time) to ``t_stop``.
+
+        Arguments as in :meth:`run`; the result starts with the sample at
+        ``t_start``. Used after :meth:`start`, or after restoring an FMU state.
+        """
+        n = _step_count(t_start, t_stop, step_size)
+        times = t_start + step_size * np.arange(n + 1)
+        inputs = self._input_values(M_ext, times[:-1])
+        channels = self._channels(outputs, n + 1)
+        do_step, component = self.fmu.fmi2DoStep, self.fmu.component
+        with self._fmi_calls():
+            if inputs is not None:
+                # The sample at t_start already sees the first step's input.
+                set_input = self._input_setter()
+                set_input(inputs[0])
+            for channel in channels:
+                channel.read(0)
+            for i, t in enumerate(times[:-1].tolist(), start=1):
+                if inputs is not None:
+                    set_input(inputs[i - 1])
+                do_step(component, t, step_size, fmi2True)
+                for channel in channels:
+                    channel.read(i)
+        result = {"time": times}
+        for channel in channels:
+            result.update(channel.columns())
+        return {name: result[name] for name in ("time", *outputs)}
+
+    def _variable(self, name):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ValueError(f"unknown variable {name!r}; known: {', '.join(self.variables)}") from None
+
+    def _input_values(self, M_ext, times):
+        if M_ext is None:
+            return None
+        values = np.array([M_ext(t) for t in times.tolist()] if callable(M_ext) else M_ext, dtype=float)
+        if values.shape != times.shape:
+            raise ValueError(f"M_ext needs one value per step ({times.size}), got shape {values.shape}")
+        return values.tolist()
+
+    def _input_setter(self):
+        value = (fmi2Real * 1)()
+        args = (self.fmu.component, (fmi2ValueReference * 1)(self._variable("M_ext").valueReference), 1, value)
+        set_real = self.fmu.fmi2SetReal
+
+        def set_input(x):
+            value[0] = x
+            set_real(*args)
+        return set_input
+
+    def _channels(self, outputs, n_samples):
+        by_type = {}
+        for name in outputs:
+            by_type.setdefault(self._variable(name).type, []).append(name)
+        return [_Channel(self.fmu, type_, [self.variables[n].valueReference for n in names], names, n_samples)
+                for type_, names in by_type.items()]
+
+    @contextlib.contextmanager
+    def _fmi_calls(self):
+        """Collect the FMU's log; re-raise fmpy's FMICallException as FmuError with it."""
+        del self.log[:]
+        try:
+            yield
+        except FMICallException as e:
+            raise FmuError(e, [message for _, message in self.log]) from e
+
+
+class _Channel:
+    """The outputs of one FMI type, read by one pre-built fmi2Get<Type> call per sample."""
+
+    def __init__(self, fmu, type_, vrs, names, n_samples):
+        c_type, self._dtype = _TYPES[type_]
+        buffer = (c_type * len(vrs))()
+        self._get = getattr(fmu, f"fmi2Get{type_}")
+        self._args = (fmu.component, (fmi2ValueReference * len(vrs))(*vrs), len(vrs), buffer)
+        self._buffer = np.ctypeslib.as_array(buffer)
+        self._names = names
+        self._samples = np.empty((n_samples, len(vrs)), dtype=self._buffer.dtype)
+
+    def read(self, i):
+        self._get(*self._args)
+        self._samples[i] = self._buffer
+
+    def columns(self):
+        return {name: self._samples[:, j].astype(self._dtype) for j, name in enumerate(self._names)}
+
+
+def _step_count(t_start, t_stop, step_size):
+    """Number of steps from t_start to t_stop; ValueError unless whole and positive."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        raise ValueError(f"step_size must be finite and > 0, got {step_size!r}")
+    span = t_stop - t_start
+    n = round(span / step_size)
+    if n < 1 or abs(n * step_size - span) > 1e-9 * max(1.0, abs(span)):
+        raise ValueError(f"t_stop - t_start = {span!r} s is not a positive whole number of steps of {step_size!r} s")
+    return n
