@@ -1,0 +1,77 @@
+"""Parameters as users write them: FMU names or the paper's Table 1 names,
+on the command line (``NAME=VALUE``) or in a TOML file.
+
+Table 1 names (Alfa, Ampl, Omega, K, T_stat, T_kin, J, Tlum, Luz, Luz_gen, e)
+map to the FMU's variables; ``np`` (noise power, rad^2/Hz) and ``sigma``
+(noise standard deviation, rad) are the harness's own, since noise is added
+to the record and does not act on the model.
+"""
+
+import tomllib
+
+from steering_pendulum.parameters import INPUTS, PARAMETERS
+
+PAPER_NAMES = {v.paper_name: name for name, v in PARAMETERS.items() if v.paper_name}
+NOISE_NAMES = ("np", "sigma")
+
+
+def resolve(values):
+    """Split ``{name: value}`` into (FMU start values, noise settings).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the allowed ones), a value
+        that is not a number, or a name given twice (once per naming).
+    """
+    fmu, noise = {}, {}
+    for name, value in values.items():
+        target = noise if name in NOISE_NAMES else fmu
+        key = name if name in NOISE_NAMES else _fmu_name(name)
+        if key in target:
+            raise ValueError(f"parameter {key} is given twice (as {name} and by its other name)")
+        target[key] = _number(name, value)
+    if "np" in noise and "sigma" in noise:
+        raise ValueError("give the noise either as power np or as standard deviation sigma, not both")
+    return fmu, noise
+
+
+def _fmu_name(name):
+    if name in PARAMETERS or name in INPUTS:
+        return name
+    if name in PAPER_NAMES:
+        return PAPER_NAMES[name]
+    raise ValueError(f"unknown parameter {name!r}; allowed: FMU names {', '.join([*PARAMETERS, *INPUTS])}, "
+                     f"Table 1 names {', '.join(PAPER_NAMES)}, noise {', '.join(NOISE_NAMES)}")
+
+
+def _number(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {name} must be a number, got {value!r}") from None
+    return value
+
+
+def parse_assignments(items):
+    """``["K=100", "Luz=0.01"]`` -> ``{"K": "100", "Luz": "0.01"}`` (values checked by :func:`resolve`)."""
+    values = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ValueError(f"expected NAME=VALUE, got {item!r}")
+        values[name.strip()] = value.strip()
+    return values
+
+
+def load_toml(path):
+    """The ``[parameters]`` table of a TOML file (or its top level if it has none)."""
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as e:
+        raise ValueError(f"cannot read parameter file {path}: {e.strerror}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"parameter file {path} is not valid TOML: {e}") from None
+    return data.get("parameters", data)
