@@ -84,7 +84,7 @@ class ExactSolver:
         self.alpha_a, self._alpha_dot_a, self._E_a = alpha, alpha_dot, energies
         self._A, self._C = A, M_ext + C_gen
         self._theta_a = omega * t + phi
-        self._memo = (None, None)
+        self._memo = self._memo_energies = (None, None)
         if direction is None:
             direction = sgn(alpha_dot) or self._breakaway_direction(t, alpha)
         self.direction = direction
@@ -203,7 +203,12 @@ class ExactSolver:
         return y + self._offset, v
 
     def _energies(self):
-        """(E_input, E_viscous, E_friction) at the current time, J."""
+        """(E_input, E_viscous, E_friction) at the current time, J, memoised."""
+        if self._memo_energies[0] != self.t:
+            self._memo_energies = (self.t, self._integrate_energies())
+        return self._memo_energies[1]
+
+    def _integrate_energies(self):
         E_in, E_visc, E_fric = self._E_a
         if self.direction == 0:
             return self._E_a

@@ -49,80 +49,107 @@ class LinearSegment:
             C, A = C + A * math.sin(theta), 0.0
         self.J, self.mu, self.K, self.C, self.A = J, mu, K, C, A
         self.omega, self.theta = omega, theta
-        self._init_particular()
-        yp0, vp0 = self._particular(0.0)[:2]
-        self._init_homogeneous(y0 - yp0, v0 - vp0)
+        self._init_modes()
+        self._init_sinusoid()
+        yf0, vf0 = self._forced(0.0, 1.0, 0.0, 0.0)[:2]
+        h0 = y0 - yf0
+        self._h0, self._h1 = h0, (v0 - vf0) - self._sigma * h0
         self.rate = max(self._natural_rate, omega if A else 0.0)
         self._cells = [(0.0, 0.0)]  # prefix integrals at multiples of cell
 
-    # --- particular solution -------------------------------------------------
+    # --- free modes ----------------------------------------------------------
 
-    def _init_particular(self):
+    def _init_modes(self):
+        J, mu, K = self.J, self.mu, self.K
+        self._sigma = sigma = -0.5 * mu / J
+        disc = mu * mu - 4.0 * J * K
+        self._under = disc < 0.0
+        self._beta = beta = math.sqrt(abs(disc)) / (2.0 * J)
+        self._b2 = -beta * beta if self._under else beta * beta
+        # Over-damped roots; the slow one from the product of the roots, K/J,
+        # since sigma + beta cancels when K is small.
+        self._lam2 = sigma - beta
+        self._lam1 = K / (J * self._lam2) if self._lam2 else 0.0
+        self._natural_rate = math.sqrt(K / J) if self._under else -self._lam2
+
+    def _modes(self, tau):
+        """(c, s, 1 - c) at ``tau``: c and s the solutions from (1, 0) and
+        (0, 1) of the shifted free motion, e^(sigma t) times cos and sin/beta
+        (under-damped), cosh and sinh/beta (over-damped) or 1 and t (critical);
+        1 - c is computed without cancellation for the step response."""
+        sigma, beta = self._sigma, self._beta
+        if self._under:
+            e, x = math.exp(sigma * tau), beta * tau
+            return (e * math.cos(x), e * math.sin(x) / beta,
+                    2.0 * e * math.sin(0.5 * x) ** 2 - math.expm1(sigma * tau))
+        if beta == 0.0:
+            e = math.exp(sigma * tau)
+            return e, e * tau, -math.expm1(sigma * tau)
+        c, s = _cosh_sinh_over(sigma, beta, tau)
+        return c, s, -0.5 * (math.expm1(self._lam1 * tau) + math.expm1(self._lam2 * tau))
+
+    # --- forced response -----------------------------------------------------
+
+    def _init_sinusoid(self):
         J, mu, K, A, w = self.J, self.mu, self.K, self.A, self.omega
+        # Undamped with a spring: the response from rest, written so that it
+        # stays exact through resonance (omega -> sqrt(K/J)), where the
+        # particular solution alone grows without bound.
+        self._undamped_sine = A != 0.0 and mu == 0.0 and K > 0.0
         d = K - J * w * w
         den = d * d + (mu * w) ** 2
-        self._resonant = A != 0.0 and den == 0.0
-        if self._resonant:      # mu = 0, K = J*omega^2: secular -A/(2 J w) tau cos
-            self._P, self._Q = 0.0, A / (2.0 * J * w)
-        elif A != 0.0:
-            self._P, self._Q = A * d / den, -A * mu * w / den
-        else:
-            self._P = self._Q = 0.0
+        self._P, self._Q = (A * d / den, -A * mu * w / den) if A and not self._undamped_sine else (0.0, 0.0)
 
-    def _particular(self, tau):
-        """(y_p, y_p', sin(theta(tau))) of the particular solution."""
+    def _forced(self, tau, c, s, one_minus_c):
+        """(y_f, y_f', sin(theta(tau))): a particular solution. With K > 0
+        its constant part is the response from rest, (C/K)*(1 - c + sigma*s),
+        so that a large static offset C/K does not cancel against the free
+        motion."""
         C, J, mu, K = self.C, self.J, self.mu, self.K
         if K > 0.0:
-            y, v = C / K, 0.0
+            y, v = C / K * (one_minus_c + self._sigma * s), C / J * s
         elif mu > 0.0:
             y, v = C / mu * tau, C / mu
         else:
             y, v = 0.5 * C / J * tau * tau, C / J * tau
         if self.A == 0.0:
             return y, v, 0.0
-        w = self.omega
-        s, c = math.sin(w * tau + self.theta), math.cos(w * tau + self.theta)
-        if self._resonant:
-            q = self._Q
-            return y - q * tau * c, v - q * c + q * w * tau * s, s
+        w, theta = self.omega, self.theta
+        sn, cs = math.sin(w * tau + theta), math.cos(w * tau + theta)
+        if self._undamped_sine:
+            ys, vs = self._undamped_sine_from_rest(tau)
+            return y + ys, v + vs, sn
         P, Q = self._P, self._Q
-        return y + P * s + Q * c, v + w * (P * c - Q * s), s
+        return y + P * sn + Q * cs, v + w * (P * cs - Q * sn), sn
 
-    # --- homogeneous solution ------------------------------------------------
+    def _undamped_sine_from_rest(self, tau):
+        """Response from rest of J*y'' + K*y = A*sin(omega*tau + theta).
 
-    def _init_homogeneous(self, h0, vh0):
-        J, mu, K = self.J, self.mu, self.K
-        sigma = -0.5 * mu / J
-        disc = mu * mu - 4.0 * J * K
-        self._sigma, self._h0, self._h1 = sigma, h0, vh0 - sigma * h0
-        self._under = disc < 0.0
-        self._beta = math.sqrt(abs(disc)) / (2.0 * J)
-        self._natural_rate = math.sqrt(K / J) if self._under else -sigma + self._beta
-
-    def _homogeneous(self, tau):
-        """(y_h, y_h'): e^(sigma tau) (h0 c(tau) + h1 s(tau)) with c, s the
-        cos/sin (under-damped) or cosh/sinh (otherwise) pair, s divided by the
-        frequency so that the critically damped limit needs no special case."""
-        sigma, beta, h0, h1 = self._sigma, self._beta, self._h0, self._h1
-        if self._under:
-            e = math.exp(sigma * tau)
-            c, s = e * math.cos(beta * tau), e * math.sin(beta * tau) / beta
-            b2 = -beta * beta
-        else:
-            c, s = _cosh_sinh_over(sigma, beta, tau)
-            b2 = beta * beta
-        y = h0 * c + h1 * s
-        v = (sigma * h0 + h1) * c + (sigma * h1 + b2 * h0) * s
+        With w0 = sqrt(K/J), d = w0 - omega, S = (w0 + omega)/2 and
+        u = sin(d*tau/2)/(d/2) (= tau at resonance):
+        y = A/J * (cos(theta) sin(w0 tau)/(w0 (w0 + omega)) - u cos(S tau + theta)/(w0 + omega)).
+        """
+        w, theta, w0 = self.omega, self.theta, self._beta
+        d, total = w0 - w, w0 + w
+        half = 0.5 * d * tau
+        u = math.sin(half) / (0.5 * d) if d else tau
+        phase = 0.5 * total * tau + theta
+        gain = self.A / self.J
+        y = gain * (math.cos(theta) * math.sin(w0 * tau) / (w0 * total) - u * math.cos(phase) / total)
+        v = gain * (math.cos(theta) * math.cos(w0 * tau)
+                    - math.cos(half) * math.cos(phase) + 0.5 * total * u * math.sin(phase)) / total
         return y, v
 
     # --- evaluation ----------------------------------------------------------
 
     def at(self, tau):
         """(y, y', y'') at ``tau`` s after the anchor."""
-        yp, vp, s = self._particular(tau)
-        yh, vh = self._homogeneous(tau)
-        y, v = yp + yh, vp + vh
-        return y, v, (self.C + self.A * s - self.K * y - self.mu * v) / self.J
+        c, s, one_minus_c = self._modes(tau)
+        yf, vf, sn = self._forced(tau, c, s, one_minus_c)
+        h0, h1, sigma = self._h0, self._h1, self._sigma
+        y = yf + h0 * c + h1 * s
+        v = vf + (sigma * h0 + h1) * c + (sigma * h1 + self._b2 * h0) * s
+        return y, v, (self.C + self.A * sn - self.K * y - self.mu * v) / self.J
 
     def forcing_sin(self, tau):
         """sin(omega*tau + theta), the shape of the sinusoidal moment."""
@@ -135,8 +162,10 @@ class LinearSegment:
         sums over whole cells are kept, so a result does not depend on the
         times at which it was asked for before.
         """
-        cell = 1.2 / self.rate if self.rate > 0.0 else math.inf
-        n = int(tau / cell) if tau < math.inf and cell < math.inf else 0
+        if self.rate == 0.0:  # polynomial solution: one rule over the whole span is exact
+            return self._gauss(0.0, tau)
+        cell = 1.2 / self.rate
+        n = int(tau / cell)
         cells = self._cells
         while len(cells) <= n:
             i = len(cells) - 1
