@@ -9,6 +9,11 @@ sources give the same bytes: sorted entries, fixed timestamps, a GUID that
 is a hash of the content and no generation date (unless SOURCE_DATE_EPOCH is
 set, which then fixes both).
 
+On Linux the binary is also linked to the build machine's libpython (see
+:func:`link_python_runtime`), so that a host that is not a Python process
+can load it; without a C compiler, patchelf or a shared libpython the build
+warns and keeps pythonfmu's plain binary, which loads in Python hosts only.
+
 Usage: ``python build_fmu.py [--dest DIR]`` writes ``DIR/SteeringPendulum.fmu``
 (default ``dist``); ``from build_fmu import build`` does the same.
 """
@@ -19,9 +24,13 @@ import datetime
 import hashlib
 import html
 import os
+import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import uuid
+import warnings
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -38,6 +47,9 @@ import steering_pendulum  # noqa: E402
 from steering_pendulum.parameters import INPUTS, OUTPUTS, PARAMETERS  # noqa: E402
 
 MODEL_NAME = "SteeringPendulum"
+LINUX_BINARY = f"binaries/linux64/{MODEL_NAME}.so"
+# Beside the binary in the FMU; found through the binary's RUNPATH $ORIGIN.
+PYGLOBAL_SHIM = f"{MODEL_NAME}_pyglobal.so"
 PACKAGE_DIR = Path(steering_pendulum.__file__).resolve().parent
 VARIABLES = {**PARAMETERS, **INPUTS, **OUTPUTS}
 
@@ -84,6 +96,7 @@ def build(dest="dist"):
                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         with zipfile.ZipFile(raw) as zf:
             entries = {name: zf.read(name) for name in zf.namelist() if "__pycache__" not in name}
+    entries.update(link_python_runtime(entries[LINUX_BINARY]))
     root = ET.fromstring(entries.pop("modelDescription.xml"))
     complete_model_description(root)
     entries["documentation/index.html"] = documentation().encode("utf-8")
@@ -104,6 +117,72 @@ def _import_state_restored():
         sys.path[:] = path
         if not had_module:
             sys.modules.pop("fmi2slave", None)
+
+
+# A library loaded as DT_NEEDED of a dlopen'ed object gets local symbol scope,
+# so the extension modules Python imports later (math, _ctypes, _json) could
+# not resolve Py* symbols. The constructor runs when the host dlopens the FMU
+# binary, before fmi2Instantiate starts Python, and promotes the already
+# loaded libpython to global scope. In a Python host libpython (or the
+# executable) is global already and this changes nothing.
+_PYGLOBAL_SOURCE = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+
+__attribute__((constructor)) static void promote_libpython(void)
+{
+    if (!dlopen(LIBPYTHON, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL))
+        fprintf(stderr, "SteeringPendulum: cannot give " LIBPYTHON " global scope: %s\n", dlerror());
+}
+"""
+
+
+def link_python_runtime(binary):
+    """Make the Linux FMU binary load the build machine's Python by itself.
+
+    pythonfmu's binary leaves the Py* symbols to the host process. This
+    records libpython (by soname, searched in the build Python's LIBDIR via
+    RUNPATH, or in LD_LIBRARY_PATH, which takes precedence) and a shim that
+    gives it global scope as needed libraries of the binary.
+
+    Parameters
+    ----------
+    binary : bytes
+        pythonfmu's ``binaries/linux64/<model>.so``.
+
+    Returns
+    -------
+    dict
+        FMU entries to replace or add: the patched binary and the shim; empty
+        (with a warning) when the build machine cannot make them.
+    """
+    libpython, libdir = sysconfig.get_config_var("INSTSONAME"), sysconfig.get_config_var("LIBDIR")
+    compiler, patchelf = shutil.which(os.environ.get("CC", "cc")), _patchelf()
+    missing = [what for what, ok in (("a C compiler (cc or $CC)", compiler), ("patchelf", patchelf),
+                                     ("a shared libpython", sysconfig.get_config_var("Py_ENABLE_SHARED")))
+               if not ok]
+    if missing or not sys.platform.startswith("linux"):
+        warnings.warn(f"{LINUX_BINARY} left as pythonfmu built it: it loads in Python hosts only "
+                      f"(missing: {', '.join(missing) or 'a Linux build machine'})", stacklevel=2)
+        return {}
+    with tempfile.TemporaryDirectory(prefix="pyglobal_") as tmp:
+        tmp = Path(tmp)
+        (tmp / "pyglobal.c").write_text(_PYGLOBAL_SOURCE)
+        # Relative names, run in tmp: no temporary path reaches the output.
+        subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-s", f'-DLIBPYTHON="{libpython}"',
+                        "-o", PYGLOBAL_SHIM, "pyglobal.c"], cwd=tmp, check=True)
+        (tmp / "fmu.so").write_bytes(binary)
+        subprocess.run([patchelf, "--add-needed", libpython, "--add-needed", PYGLOBAL_SHIM,
+                        "--set-rpath", f"$ORIGIN:{libdir}", "fmu.so"], cwd=tmp, check=True)
+        return {LINUX_BINARY: (tmp / "fmu.so").read_bytes(),
+                f"binaries/linux64/{PYGLOBAL_SHIM}": (tmp / PYGLOBAL_SHIM).read_bytes()}
+
+
+def _patchelf():
+    # The PyPI wheel installs the executable beside this interpreter, which
+    # need not be on PATH (a venv not activated).
+    beside = Path(sys.executable).with_name("patchelf")
+    return str(beside) if beside.is_file() else shutil.which("patchelf")
 
 
 def complete_model_description(root):

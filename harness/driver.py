@@ -17,6 +17,7 @@ the text the FMU logged::
 import contextlib
 import ctypes
 import math
+import os
 import shutil
 
 import numpy as np
@@ -51,6 +52,10 @@ class FmuError(RuntimeError):
         super().__init__(f"{call_error} The FMU logged: " + ("\n".join(self.messages) or "nothing"))
 
 
+class FmuFileError(ValueError):
+    """The FMU file cannot be loaded: not a zip, truncated, or no usable binary or modelDescription."""
+
+
 class FmuRunner:
     """One reusable instance of an FMI 2.0 co-simulation FMU.
 
@@ -77,17 +82,33 @@ class FmuRunner:
     """
 
     def __init__(self, fmu_path, instance_name=None):
+        self.log = []  # (status, message) logged by the FMU since the current driver call began
+        self.fmu, self.unzip_dir = None, None
+        cwd = os.getcwd()
+        try:
+            self._load(fmu_path, instance_name)
+        except Exception as e:
+            # fmpy and ctypes raise anything from BadZipFile to bare Exception
+            # for a corrupt, truncated or foreign file: one clear line instead.
+            # fmpy changes into the binary's folder to load it and stays there
+            # when that fails: go back before the folder is deleted.
+            os.chdir(cwd)
+            shutil.rmtree(self.unzip_dir or "", ignore_errors=True)
+            reason = (str(e).strip().splitlines() or [type(e).__name__])[0]
+            raise FmuFileError(f"cannot load FMU {fmu_path}: {reason}") from e
+        self._fresh = True
+
+    def _load(self, fmu_path, instance_name):
         self.model_description = read_model_description(str(fmu_path))
         self.variables = {v.name: v for v in self.model_description.modelVariables}
-        self.log = []  # (status, message) logged by the FMU since the current driver call began
         self.unzip_dir = extract(str(fmu_path))
         identifier = self.model_description.coSimulation.modelIdentifier
-        self.fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
-                             modelIdentifier=identifier, instanceName=instance_name or identifier)
+        fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
+                        modelIdentifier=identifier, instanceName=instance_name or identifier)
         self._callbacks = self._make_callbacks()
         # Without loggingOn pythonfmu's logger drops every message.
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
-        self._fresh = True
+        fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu = fmu
 
     def _make_callbacks(self):
         callbacks = fmi2CallbackFunctions()
