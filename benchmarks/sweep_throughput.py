@@ -1,0 +1,66 @@
+"""Sweep throughput on Dask: runs per second with 1 and 2 worker processes, measured side by side.
+
+    python benchmarks/sweep_throughput.py [--fmu dist/SteeringPendulum.fmu] [--runs 16] [--rounds 4]
+
+Each round times the same set of runs on a 1-worker and a 2-worker
+LocalCluster, started once each beforehand (start-up is not throughput), so
+that both see the same load of a shared machine; the speed-up is the ratio of
+the medians. A few untimed runs first load each worker's FMU instance (the
+per-worker cache), so only runs are timed. Variant 4 at Table 1, forced at
+omega = 10 rad/s, the default RunSettings. The load average is printed
+before and after: other processes on the cores lower the speed-up.
+"""
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+
+from harness.cli import DEFAULT_FMU, fmu_path
+from harness.sweep import (ResultStore, RunSettings, Sweep, dask_client, execute, fmu_guid, make_run, run_sweep,
+                           run_task)
+
+# The default run: 40 s of transient, 20 steady periods, 64 steps per period.
+SETTINGS = RunSettings()
+
+
+def runs(n, guid):
+    """``n`` distinct runs: freeplay from 0 to 0.02 rad."""
+    values = [0.02 * i / max(n - 1, 1) for i in range(n)]
+    return [make_run({"Omega": 10.0, "Luz": v}, SETTINGS, guid, {"Luz": v}) for v in values]
+
+
+def throughput(client, batch, path, out_dir):
+    """Runs per second of ``batch`` on ``client``, through the sweep's own path (results written)."""
+    start = time.perf_counter()
+    run_sweep(Sweep(batch, ["Luz"], []), path, ResultStore(out_dir, ["Luz"]), client)
+    return len(batch) / (time.perf_counter() - start)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fmu", default=str(DEFAULT_FMU))
+    parser.add_argument("--runs", type=int, default=16, help="runs per measurement (default 16)")
+    parser.add_argument("--rounds", type=int, default=4, help="measurements per worker count (default 4)")
+    args = parser.parse_args()
+    path = fmu_path(args.fmu)
+    batch = runs(args.runs, fmu_guid(path))
+    rates = {1: [], 2: []}
+    print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} before", flush=True)
+    with dask_client(n_workers=1) as one, dask_client(n_workers=2) as two, tempfile.TemporaryDirectory() as tmp:
+        clients = {1: one, 2: two}
+        for n, client in clients.items():  # warm-up: each worker loads its FMU
+            list(execute(batch[:2 * n], run_task, client, fmu_path=str(path)))
+        for i in range(args.rounds):
+            for n, client in clients.items():
+                rates[n].append(throughput(client, batch, path, f"{tmp}/{n}-{i}"))
+                print(f"round {i + 1}: {n} worker{'s' * (n > 1)}: {rates[n][-1]:6.2f} runs/s", flush=True)
+    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    print(f"load average {os.getloadavg()[0]:.2f} after")
+    print(f"median: 1 worker {one:.2f} runs/s, 2 workers {two:.2f} runs/s, speed-up {two / one:.2f} "
+          f"(per round: {', '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[2]))})")
+
+
+if __name__ == "__main__":
+    main()
