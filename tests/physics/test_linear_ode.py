@@ -78,6 +78,6 @@ def test_energy_integrals_match_adaptive_quadrature(case):
     def v(t):
         return segment.at(t)[1]
     assert work_sin == pytest.approx(quad(lambda t: math.sin(omega * t + 0.4) * v(t), 0, 2.7, limit=200,
-                                          epsabs=1e-15, epsrel=1e-12)[0], rel=1e-10, abs=1e-15)
-    assert square == pytest.approx(quad(lambda t: v(t) ** 2, 0, 2.7, limit=200, epsabs=1e-15, epsrel=1e-12)[0],
+                                          epsabs=1e-15, epsrel=1e-11)[0], rel=1e-10, abs=1e-15)
+    assert square == pytest.approx(quad(lambda t: v(t) ** 2, 0, 2.7, limit=200, epsabs=1e-15, epsrel=1e-11)[0],
                                    rel=1e-10)
