@@ -17,7 +17,8 @@ from .driver import FmuError
 DEFAULT_FMU = Path("dist") / "SteeringPendulum.fmu"
 
 # Modules providing subcommands, in the order --help lists them.
-COMMAND_MODULES = ()
+COMMAND_MODULES = ("harness.commands", "harness.regress", "harness.sweep", "harness.freqresp", "harness.orbit",
+                   "harness.identify")
 
 
 class UsageError(ValueError):

@@ -1,0 +1,79 @@
+"""Accuracy and cost of ``phaseplane identify`` on synthetic records at the paper's noise level.
+
+For each noise seed: Table 1 parameters (with M_TS0 = 0.25 N.m so that static
+friction is distinct), the input of :func:`harness.identify.design_input`
+(multi-sine from 0.25 to 3 omega_0 under an amplitude staircase, seed 0),
+sampled at Ts = 1 ms and held over each step, 10 s long; alpha plus white
+noise of power np = 5e-10 rad^2/Hz (sigma = sqrt(np/Ts) = 7.1e-4 rad). All
+six parameters and the initial state are estimated. Prints the relative error
+of each estimate, whether the truth lies in its 95 % interval, and the wall
+times. First it times one simulation of the record in process
+(``steering_pendulum.model.Pendulum``) and through the FMU (``FmuRunner``).
+
+Run: ``.venv/bin/python benchmarks/identify_accuracy.py [--seeds 1 2] [--workers 2]``
+"""
+
+import argparse
+import tempfile
+import time
+
+import numpy as np
+
+from harness.identify import design_input, identify, simulate
+from harness.noise import sigma_from_power
+
+TRUE = {"J": 0.5, "mu": 0.5, "k": 100.0, "alpha_0": 0.01, "M_TK0": 0.2, "M_TS0": 0.25}
+TARGET = {"J": 0.02, "mu": 0.02, "k": 0.02, "alpha_0": 0.10, "M_TK0": 0.10, "M_TS0": 0.10}
+STEP, DURATION, POWER = 1e-3, 10.0, 5e-10
+
+
+def time_simulators(t, M):
+    """Seconds per step of one simulation of the record, in process and through the FMU."""
+    from build_fmu import build
+    from harness.driver import FmuRunner
+
+    clock = time.perf_counter()
+    simulate(TRUE, t, M)
+    in_process = (time.perf_counter() - clock) / (t.size - 1)
+    with tempfile.TemporaryDirectory() as folder, FmuRunner(build(folder)) as runner:
+        clock = time.perf_counter()
+        runner.run({**TRUE, "M_w0": 0.0}, t_stop=t[-1], step_size=STEP, M_ext=M[:-1], outputs=("alpha",))
+        fmu = (time.perf_counter() - clock) / (t.size - 1)
+    return in_process, fmu
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="noise seeds")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    t, M = design_input(DURATION, STEP, seed=0)
+    in_process, fmu = time_simulators(t, M)
+    print(f"one simulation of {t.size - 1} steps: in process {1e6 * in_process:.1f} us/step, "
+          f"FMU via FmuRunner {1e6 * fmu:.1f} us/step")
+    clean = simulate(TRUE, t, M)
+    sigma = sigma_from_power(POWER, STEP)
+    print(f"record {DURATION} s at Ts = {STEP} s, noise sigma = {sigma:.3g} rad, max|alpha| = "
+          f"{np.max(np.abs(clean)):.3g} rad; targets: k, J, mu 2 %, alpha_0, M_TK0, M_TS0 10 %")
+    for seed in args.seeds:
+        alpha = clean + np.random.default_rng(seed).normal(0.0, sigma, t.size)
+        clock = time.perf_counter()
+        report = identify(t, M, alpha, workers=args.workers)
+        wall = time.perf_counter() - clock
+        stages = report["stages"]
+        print(f"\nnoise seed {seed}: wall {wall:.1f} s (global {stages['global']['seconds']:.1f} s, "
+              f"{stages['global']['evaluations']} runs of {stages['global']['window']:.1f} s; local "
+              f"{stages['local']['seconds']:.1f} s, {stages['local']['evaluations']} runs + "
+              f"{stages['local']['jacobians']} Jacobians), residual rms {report['residual_rms']:.3g} rad")
+        for name, true in TRUE.items():
+            value, (low, high) = report["estimates"][name], report["ci95"][name] or (np.nan, np.nan)
+            error = value / true - 1.0
+            print(f"  {name:8s} {value:10.5g}  error {100 * error:+7.3f} %  (target {100 * TARGET[name]:.0f} %: "
+                  f"{'ok' if abs(error) <= TARGET[name] else 'MISSED'})  95 % [{low:.5g}, {high:.5g}] "
+                  f"{'contains' if low <= true <= high else 'MISSES'} the truth")
+        for warning in report["warnings"]:
+            print(f"  warning: {warning}")
+
+
+if __name__ == "__main__":
+    main()
