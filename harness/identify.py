@@ -17,7 +17,9 @@ Stages
 3. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
    output error, the initial state included, on the first ``2*global_window``
    seconds, then on doubling lengths up to the whole record, each fit
-   starting from the last.
+   starting from the last; delta (below) held, since the output error is a
+   staircase in it. Then a 1-D search of delta on the whole record, and a
+   last least-squares fit at that delta.
 
 The simulator is the in-process :class:`steering_pendulum.model.Pendulum`,
 the code the FMU wraps, with the exact (event-located) solver: no velocity
@@ -29,8 +31,10 @@ treats any ``M_TS0 < M_TK0`` as ``M_TK0``), all parameters ``>= 0`` and
 
 Uncertainty: the covariance ``s^2 (G^T G)^-1`` from the Jacobian ``G`` of
 the simulated angle at the optimum and the residual variance ``s^2``
-(linearisation; Student t quantile for 95 %). A parameter whose influence on
-the angle is negligible is reported with no interval (``None``).
+(linearisation; Student t quantile for 95 %); for M_TS0 the likelihood-ratio
+interval of delta, the others held, shifted by M_TK0's interval. A parameter
+whose influence on the angle is negligible is reported with no interval
+(``None``).
 """
 
 import contextlib
@@ -420,15 +424,11 @@ def _local_stage(problem, scales, max_evaluations, workers):
 # --- uncertainty -----------------------------------------------------------------
 
 def _to_physical(problem):
-    """Names of the estimated quantities and the matrix T with (their values) = T x + const."""
-    free = problem.free
-    names = [name for name in (*PARAMETER_NAMES, *STATE_NAMES)
-             if (name in free) or (name == "M_TS0" and "delta" in free)]
-    T = np.zeros((len(names), len(free)))
+    """Names of the estimated quantities (report order) and the matrix T that picks them from x."""
+    names = [name for name in (*PARAMETER_NAMES, *STATE_NAMES) if name in problem.free]
+    T = np.zeros((len(names), len(problem.free)))
     for i, name in enumerate(names):
-        for source in (("M_TK0", "delta") if name == "M_TS0" else (name,)):
-            if source in free:
-                T[i, free.index(source)] = 1.0
+        T[i, problem.free.index(name)] = 1.0
     return names, T
 
 
@@ -498,6 +498,44 @@ def _likelihood_interval(problem, x, name, ssr, scale):
             near, far = (middle, far) if inside(middle) else (near, middle)
         ends.append(near)
     return ends
+
+
+def _scan_delta(problem, scale, workers):
+    """Best delta = M_TS0 - M_TK0 (N.m) by a 1-D search, the other variables held; and the runs it took.
+
+    With the input held over each sample step, a breakaway can only happen
+    at a step boundary: the output error is a staircase in delta, whose
+    finite-difference slope is 0 or huge, so least squares cannot move it.
+    The search evaluates a grid over ``[0, max(3*scale, 2*delta)]``, then a
+    finer one between the best point's neighbours, and returns the middle of
+    the lowest plateau.
+    """
+    with _pool(problem, workers) as pool:
+        def costs(grid):
+            points = [np.array([d]) for d in grid]
+            return np.array(list(map(problem.cost, points) if pool is None else pool.map(_worker_cost, points)))
+
+        grid = np.linspace(0.0, max(3.0 * scale, 2.0 * problem.base["delta"]), 25)
+        best = int(np.argmin(costs(grid)))
+        fine = np.linspace(grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)], 17)
+        cost = costs(fine)
+    plateau = np.flatnonzero(cost == cost.min())
+    return float(0.5 * (fine[plateau[0]] + fine[plateau[-1]])), grid.size + fine.size
+
+
+def _static_friction_interval(problem, fit, scale, kinetic_interval):
+    """95 % interval of M_TS0 (N.m), or None where the record does not bound it.
+
+    The likelihood-ratio interval of delta (the other variables held at the
+    optimum) shifted by M_TK0's interval.
+    """
+    values = problem.values(fit.x)
+    delta = _Problem(problem.t, problem.M, problem.alpha, values, ("delta",))
+    low, high = _likelihood_interval(delta, np.array([values["delta"]]), "delta", float(fit.fun @ fit.fun), scale)
+    if not math.isfinite(high):
+        return None
+    kinetic = kinetic_interval or [values["M_TK0"]] * 2
+    return [low + kinetic[0], high + kinetic[1]]
 
 
 def _lag1(r):
@@ -623,8 +661,10 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
     M_TS0 = fixed.get("M_TS0")
     free = [name for name in _VARIABLES
             if (name == "delta" and "M_TS0" not in fixed) or (name != "delta" and name not in fixed)]
-    if not free:
-        raise ValueError("every parameter and the initial state are fixed: nothing to estimate")
+    smooth = [name for name in free if name != "delta"]  # delta is searched on its own: _scan_delta
+    if not smooth:
+        raise ValueError("every parameter but M_TS0 and the initial state are fixed: free at least one of "
+                         f"{', '.join(PARAMETER_NAMES[:5] + STATE_NAMES)}")
     stages = {"guess": _Problem(t, M, alpha, guess, (), M_TS0).parameters(())}
     base = guess
     model_free = [name for name in free if name not in STATE_NAMES]
@@ -637,14 +677,18 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
         stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
                             "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
     clock = time.perf_counter()
-    evaluations = jacobians = 0
+    fits, scanned = [], 0
     for n in _horizons(t, global_window):
-        problem = _Problem(t[:n], M[:n], alpha[:n], base, free, M_TS0)
-        fit = _local_stage(problem, scales, local_evaluations, workers)
-        base = problem.values(fit.x)
-        evaluations, jacobians = evaluations + fit.nfev, jacobians + fit.njev
-    stages["local"] = {"evaluations": int(evaluations), "jacobians": int(jacobians), "status": int(fit.status),
-                       "message": fit.message, "seconds": time.perf_counter() - clock}
+        problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+        base = problem.values(fits[-1].x)
+    if "delta" in free:  # then once more on the whole record, at the best delta
+        base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], workers)
+        problem = _Problem(t, M, alpha, base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+    fit = fits[-1]
+    stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
+                       "status": int(fit.status), "message": fit.message, "seconds": time.perf_counter() - clock}
     report = _report(problem, fit, scales, t, M, alpha, fixed)
     if fit.status == 0:
         report["warnings"].insert(0, f"the local stage stopped after {fit.nfev} evaluations before "
@@ -675,18 +719,14 @@ def _report(problem, fit, scales, t, M, alpha, fixed):
     sd = np.sqrt(np.diag(cov))
     ci = {name: None if not ok else [values[name] - quantile * e, values[name] + quantile * e]
           for name, ok, e in zip(names, influential, sd.tolist())}
-    if "delta" in problem.free:
-        # M_TS0 acts only through the step at which |M_net| first exceeds it, so the finite-difference
-        # Jacobian may miss it: its influence and interval come from the likelihood ratio.
-        low, high = _likelihood_interval(problem, fit.x, "delta", float(fit.fun @ fit.fun), scales["delta"])
-        shift = values["M_TS0"] - problem.values(fit.x)["delta"]
-        i = names.index("M_TS0")
-        influential[i] = math.isfinite(high)
-        linear = ci["M_TS0"] or [np.inf, -np.inf]
-        ci["M_TS0"] = [min(linear[0], low + shift), max(linear[1], high + shift)] if influential[i] else None
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
     matrix = [[None if not np.isfinite(r) else float(r) for r in row] for row in corr.tolist()]
+    if "M_TS0" not in fixed:
+        ci["M_TS0"] = _static_friction_interval(problem, fit, scales["delta"], ci.get("M_TK0"))
+        # Not in the Jacobian (see _scan_delta): its correlations are undefined.
+        names, influential = [*names, "M_TS0"], [*influential, ci["M_TS0"] is not None]
+        matrix = [[*row, None] for row in matrix] + [[None] * len(names)]
     residual = fit.fun
     rms = float(np.sqrt(np.mean(residual ** 2)))
     report = {
@@ -701,7 +741,7 @@ def _report(problem, fit, scales, t, M, alpha, fixed):
         "fixed": dict(fixed),
         "method": {"simulator": "steering_pendulum.model.Pendulum (exact solver, in process)",
                    "ci95": "linearised: s^2 (G^T G)^-1 from the Jacobian at the optimum, Student t; "
-                           "M_TS0 widened to its likelihood-ratio interval (others held)",
+                           "M_TS0: likelihood-ratio interval of M_TS0 - M_TK0 (others held) plus M_TK0's",
                    "initial_state": "fixed" if set(STATE_NAMES) <= set(fixed) else "estimated"},
         "warnings": _warnings(names, values, ci, matrix, influential, alpha + residual, t, M, residual),
     }
