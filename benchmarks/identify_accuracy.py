@@ -64,7 +64,9 @@ def main():
         print(f"\nnoise seed {seed}: wall {wall:.1f} s (global {stages['global']['seconds']:.1f} s, "
               f"{stages['global']['evaluations']} runs of {stages['global']['window']:.1f} s; local "
               f"{stages['local']['seconds']:.1f} s, {stages['local']['evaluations']} runs + "
-              f"{stages['local']['jacobians']} Jacobians), residual rms {report['residual_rms']:.3g} rad")
+              f"{stages['local']['jacobians']} Jacobians; M_TS0 profile {stages['profile']['seconds']:.1f} s, "
+              f"{stages['profile']['points']} points, {stages['profile']['evaluations']} runs), residual rms "
+              f"{report['residual_rms']:.3g} rad")
         for name, true in TRUE.items():
             value, (low, high) = report["estimates"][name], report["ci95"][name] or (np.nan, np.nan)
             error = value / true - 1.0

@@ -18,8 +18,11 @@ Stages
    output error, the initial state included, on the first ``2*global_window``
    seconds, then on doubling lengths up to the whole record, each fit
    starting from the last; delta (below) held, since the output error is a
-   staircase in it. Then a 1-D search of delta on the whole record, and a
-   last least-squares fit at that delta.
+   staircase in it (a breakaway can only happen at a sample step). Then a
+   1-D search of delta on the whole record and a fit of the others there.
+4. *Profile* of delta: the others refitted at delta values stepping out from
+   the optimum until the 95 % likelihood-ratio region is left; the estimate
+   is the profile's best point.
 
 The simulator is the in-process :class:`steering_pendulum.model.Pendulum`,
 the code the FMU wraps, with the exact (event-located) solver: no velocity
@@ -29,11 +32,13 @@ Parametrisation: ``M_TS0 = M_TK0 + delta`` with ``delta >= 0`` (the model
 treats any ``M_TS0 < M_TK0`` as ``M_TK0``), all parameters ``>= 0`` and
 ``J > 0``, by the bounds of the local stage.
 
-Uncertainty: the covariance ``s^2 (G^T G)^-1`` from the Jacobian ``G`` of
-the simulated angle at the optimum and the residual variance ``s^2``
-(linearisation; Student t quantile for 95 %); for M_TS0 the likelihood-ratio
-interval of delta, the others held, shifted by M_TK0's interval. A parameter
-whose influence on the angle is negligible is reported with no interval
+Uncertainty: at each profile point inside the region, the covariance
+``s^2 (G^T G)^-1`` from the Jacobian ``G`` of the simulated angle and the
+residual variance ``s^2`` (linearisation, delta held; Student t quantile at
+the optimum), the intervals of all points united (see :func:`_intervals`).
+Linearising across delta instead gave intervals of mu and M_TS0 three times
+too narrow: mu and M_TK0 follow a valley as delta moves. A parameter whose
+influence on the angle is negligible is reported with no interval
 (``None``).
 """
 
@@ -391,8 +396,8 @@ def _global_stage(problem, scales, iterations, popsize, seed, workers):
 
 # --- stage 3: local --------------------------------------------------------------
 
-def _local_stage(problem, scales, max_evaluations, workers):
-    """Bounded least squares of the whole record's output error; returns scipy's result."""
+def _local_stage(problem, scales, max_evaluations, workers, tolerance=1e-10):
+    """Bounded least squares of the record's output error (``tolerance``: scipy's ftol, xtol, gtol); scipy's result."""
     free = problem.free
     x0 = np.array([problem.base[name] for name in free])
     # J within a factor _J_RANGE of the guess: where the record does not pin J down (one forcing
@@ -417,7 +422,7 @@ def _local_stage(problem, scales, max_evaluations, workers):
             return np.column_stack([(a - f0) / h for a, h in zip(angles, steps)])
 
         return optimize.least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method="trf",
-                                      x_scale="jac", ftol=1e-10, xtol=1e-10, gtol=1e-10,
+                                      x_scale="jac", ftol=tolerance, xtol=tolerance, gtol=tolerance,
                                       max_nfev=max_evaluations)
 
 
@@ -463,43 +468,6 @@ def _uncertainty(problem, x, G, residual, scales):
     return names, cov, influential, s
 
 
-def _likelihood_interval(problem, x, name, ssr, scale):
-    """95 % likelihood-ratio interval of one variable, the others held at the optimum.
-
-    The values whose sum of squares stays below ``ssr*(1 + F(1, N-p)/(N-p))``,
-    found by stepping out from the optimum and bisecting; an end the record
-    does not bound (no change within 1000 ``scale``) is infinite. Used for the
-    staircase M_TS0, where the linearisation has no meaning.
-    """
-    i = problem.free.index(name)
-    dof = max(problem.alpha.size - x.size, 1)
-    limit = ssr * (1.0 + float(stats.f.ppf(0.95, 1, dof)) / dof)
-
-    def inside(value):
-        trial = x.copy()
-        trial[i] = value
-        return problem.cost(trial) <= limit
-
-    ends = []
-    for direction in (-1.0, 1.0):
-        near, step = x[i], 0.01 * scale
-        far = max(near + direction * step, 0.0)  # delta >= 0
-        while far > 0.0 and inside(far) and step < 1e3 * scale:
-            near, step = far, 2.0 * step
-            far = max(near + direction * step, 0.0)
-        if far == 0.0 and inside(far):
-            ends.append(0.0)
-            continue
-        if inside(far):  # no change of the fit within 1000 scales: the record does not bound it
-            ends.append(direction * math.inf)
-            continue
-        for _ in range(8):
-            middle = 0.5 * (near + far)
-            near, far = (middle, far) if inside(middle) else (near, middle)
-        ends.append(near)
-    return ends
-
-
 def _scan_delta(problem, scale, workers):
     """Best delta = M_TS0 - M_TK0 (N.m) by a 1-D search, the other variables held; and the runs it took.
 
@@ -523,19 +491,96 @@ def _scan_delta(problem, scale, workers):
     return float(0.5 * (fine[plateau[0]] + fine[plateau[-1]])), grid.size + fine.size
 
 
-def _static_friction_interval(problem, fit, scale, kinetic_interval):
-    """95 % interval of M_TS0 (N.m), or None where the record does not bound it.
+# Steps out from the optimum of the delta profile, in units of 0.15 scale: fine near it, then growing.
+_PROFILE_OFFSETS = (1, 2, 3, 4, 6, 8, 12, 16, 24)
+# A profile point needs its sum of squares to about 0.1 sigma^2 in 1e4 sigma^2, not the last digit.
+_PROFILE_EVALUATIONS, _PROFILE_TOLERANCE = 15, 1e-6
 
-    The likelihood-ratio interval of delta (the other variables held at the
-    optimum) shifted by M_TK0's interval.
+
+def _ssr(fit):
+    return float(fit.fun @ fit.fun)
+
+
+def _limit(ssr, samples, parameters):
+    """Sum of squares bounding the 95 % likelihood-ratio region of one parameter: ssr*(1 + F(1, N-p)/(N-p))."""
+    dof = max(samples - parameters, 1)
+    return ssr * (1.0 + float(stats.f.ppf(0.95, 1, dof)) / dof)
+
+
+def _profile_delta(problem, fit, scales, workers):
+    """Profile of the output error over delta = M_TS0 - M_TK0: the other variables refitted at each delta.
+
+    From the optimum ``(problem, fit)`` (delta held in ``problem.base``)
+    steps out on both sides, each fit starting from its neighbour's, until
+    the sum of squares leaves the 95 % region or delta reaches 0. The valley
+    the others follow as delta moves (mu and M_TK0 make up for a changed
+    breakaway) is what a linearisation across the staircase misses.
+
+    Returns
+    -------
+    list of (problem, fit)
+        Sorted by delta, the optimum included.
     """
-    values = problem.values(fit.x)
-    delta = _Problem(problem.t, problem.M, problem.alpha, values, ("delta",))
-    low, high = _likelihood_interval(delta, np.array([values["delta"]]), "delta", float(fit.fun @ fit.fun), scale)
-    if not math.isfinite(high):
+    limit = _limit(_ssr(fit), problem.alpha.size, fit.x.size + 1)
+    centre, step = problem.base["delta"], 0.15 * scales["delta"]
+    points = [(problem, fit)]
+    for direction in (-1.0, 1.0):
+        previous = (problem, fit)
+        for offset in _PROFILE_OFFSETS:
+            delta = max(centre + direction * step * offset, 0.0)
+            start = {**previous[0].values(previous[1].x), "delta": delta}
+            here = _Problem(problem.t, problem.M, problem.alpha, start, problem.free, problem.M_TS0)
+            previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, workers, _PROFILE_TOLERANCE))
+            points.append(previous)
+            if _ssr(previous[1]) > limit or delta == 0.0:
+                break
+    return sorted(points, key=lambda point: point[0].base["delta"])
+
+
+def _intervals(points, limit, s, scales, influential):
+    """95 % intervals by name: None for a quantity without influence (or unbounded M_TS0).
+
+    Each point of the profile whose sum of squares S is below ``limit``
+    contributes its linearised interval, estimate +- sqrt((limit - S)/s^2)
+    standard errors (t_0.975 of them at the optimum), and the intervals are
+    united. M_TS0 = M_TK0 + delta gets M_TK0's standard error at each point,
+    and its ends are carried to where S crosses ``limit`` between the last
+    point inside and the first outside (linear in S).
+    """
+    ci = {}
+    for problem, fit in points:
+        ssr = _ssr(fit)
+        if ssr > limit:
+            continue
+        names, cov, _, _ = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
+        values = {**problem.parameters(fit.x), **problem.values(fit.x)}
+        errors = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
+        if len(points) > 1:
+            errors["M_TS0"] = errors["M_TK0"] if "M_TK0" in influential else 0.0
+        width = math.sqrt((limit - ssr) / (s * s))
+        for name, error in errors.items():
+            if name in influential or name == "M_TS0":
+                low, high = ci.get(name, (math.inf, -math.inf))
+                ci[name] = [min(low, values[name] - width * error), max(high, values[name] + width * error)]
+    if len(points) > 1:
+        ci["M_TS0"] = _profile_ends(points, limit, ci["M_TS0"])
+    return ci
+
+
+def _profile_ends(points, limit, interval):
+    """``interval`` of M_TS0 (N.m) widened to where the profile crosses ``limit``; None if it never does above."""
+    ssr = [_ssr(fit) for _, fit in points]
+    M_TS0 = [problem.parameters(fit.x)["M_TS0"] for problem, fit in points]
+    inside = [i for i, value in enumerate(ssr) if value <= limit]
+    first, last = inside[0], inside[-1]
+    if last == len(points) - 1:  # the walk up never left the region
         return None
-    kinetic = kinetic_interval or [values["M_TK0"]] * 2
-    return [low + kinetic[0], high + kinetic[1]]
+
+    def crossing(i, j):  # i inside, j outside
+        return M_TS0[i] + (limit - ssr[i]) / (ssr[j] - ssr[i]) * (M_TS0[j] - M_TS0[i])
+
+    low = crossing(first, first - 1) if first > 0 else points[0][0].parameters(points[0][1].x)["M_TK0"]
+    return [min(interval[0], low), max(interval[1], crossing(last, last + 1))]
 
 
 def _lag1(r):
@@ -582,7 +627,7 @@ def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
                 out.append(f"{a} and {names[j]} are correlated (r = {r:+.4f}): the record does not "
                            f"separate them")
     for name in (n for n in names if n in PARAMETER_NAMES):  # a start state near 0 is no warning
-        interval, value = ci[name], values[name]
+        interval, value = ci.get(name), values[name]
         if interval is not None and interval[1] - interval[0] > abs(value):
             out.append(f"{name}: the 95 % interval [{interval[0]:.4g}, {interval[1]:.4g}] is wider "
                        f"than the estimate {value:.4g}: poorly determined")
@@ -647,11 +692,13 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
         JSON-able: ``estimates`` {name: value} (the six parameters, fixed
         ones included), ``ci95`` {name: [low, high] or None (fixed, or no
         influence)}, ``initial_state`` {``estimates``, ``ci95``},
-        ``correlation`` {``names``, ``matrix`` (None where undefined)},
-        ``residual_rms`` (rad), ``residual`` {``rms``, ``mean``, ``std``,
-        ``lag1_autocorrelation``, ``samples``}, ``fixed``, ``warnings``
-        (list of str), ``method`` and ``stages`` (the guesses, evaluations
-        and seconds of each stage).
+        ``correlation`` {``names``, ``matrix`` (None where undefined; M_TS0,
+        profiled, has none)}, ``residual_rms`` (rad), ``residual`` {``rms``,
+        ``mean``, ``std``, ``lag1_autocorrelation``, ``samples``},
+        ``profile`` {``M_TS0``, ``chi2`` (sum of squares above the best, in
+        s^2)} or None when M_TS0 is fixed, ``fixed``, ``warnings`` (list of
+        str), ``method`` and ``stages`` (the guesses, evaluations and seconds
+        of each stage).
     """
     t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
     fixed = _check_fixed(fixed or {})
@@ -682,16 +729,22 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
         problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
         fits.append(_local_stage(problem, scales, local_evaluations, workers))
         base = problem.values(fits[-1].x)
-    if "delta" in free:  # then once more on the whole record, at the best delta
+    if "delta" in free:  # then once more on the whole record, from the best delta
         base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], workers)
         problem = _Problem(t, M, alpha, base, smooth, M_TS0)
         fits.append(_local_stage(problem, scales, local_evaluations, workers))
-    fit = fits[-1]
+    main = fits[-1]
     stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
-                       "status": int(fit.status), "message": fit.message, "seconds": time.perf_counter() - clock}
-    report = _report(problem, fit, scales, t, M, alpha, fixed)
-    if fit.status == 0:
-        report["warnings"].insert(0, f"the local stage stopped after {fit.nfev} evaluations before "
+                       "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}
+    profile = []
+    if "delta" in free:
+        clock = time.perf_counter()
+        profile = _profile_delta(problem, main, scales, workers)
+        stages["profile"] = {"points": len(profile), "evaluations": sum(f.nfev for _, f in profile) - main.nfev,
+                             "seconds": time.perf_counter() - clock}
+    report = _report(profile or [(problem, main)], scales, t, M, alpha, fixed)
+    if main.status == 0:
+        report["warnings"].insert(0, f"the local stage stopped after {main.nfev} evaluations before "
                                      f"converging: raise local_evaluations")
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
@@ -711,20 +764,19 @@ def _horizons(t, first):
     return [*counts, t.size]
 
 
-def _report(problem, fit, scales, t, M, alpha, fixed):
-    """The JSON-able result of a finished fit (see :func:`identify`)."""
+def _report(points, scales, t, M, alpha, fixed):
+    """The JSON-able result (see :func:`identify`) of the fits ``points``: one (problem, fit), or the delta profile."""
+    problem, fit = min(points, key=lambda point: _ssr(point[1]))
     names, cov, influential, s = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
     values = {**problem.parameters(fit.x), **{n: problem.values(fit.x)[n] for n in STATE_NAMES}}
-    quantile = float(stats.t.ppf(0.975, max(alpha.size - fit.x.size, 1)))
     sd = np.sqrt(np.diag(cov))
-    ci = {name: None if not ok else [values[name] - quantile * e, values[name] + quantile * e]
-          for name, ok, e in zip(names, influential, sd.tolist())}
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
     matrix = [[None if not np.isfinite(r) else float(r) for r in row] for row in corr.tolist()]
-    if "M_TS0" not in fixed:
-        ci["M_TS0"] = _static_friction_interval(problem, fit, scales["delta"], ci.get("M_TK0"))
-        # Not in the Jacobian (see _scan_delta): its correlations are undefined.
+    profiled = len(points) > 1
+    limit = _limit(_ssr(fit), alpha.size, fit.x.size + profiled)
+    ci = _intervals(points, limit, s, scales, {n for n, ok in zip(names, influential) if ok})
+    if profiled:  # M_TS0 is not in the Jacobian: its correlations are undefined
         names, influential = [*names, "M_TS0"], [*influential, ci["M_TS0"] is not None]
         matrix = [[*row, None] for row in matrix] + [[None] * len(names)]
     residual = fit.fun
@@ -739,9 +791,12 @@ def _report(problem, fit, scales, t, M, alpha, fixed):
         "residual": {"rms": rms, "mean": float(residual.mean()), "std": s,
                      "lag1_autocorrelation": _lag1(residual), "samples": int(alpha.size)},
         "fixed": dict(fixed),
+        "profile": None if not profiled else {
+            "M_TS0": [point[0].parameters(point[1].x)["M_TS0"] for point in points],
+            "chi2": [(_ssr(point[1]) - _ssr(fit)) / (s * s) for point in points]},
         "method": {"simulator": "steering_pendulum.model.Pendulum (exact solver, in process)",
-                   "ci95": "linearised: s^2 (G^T G)^-1 from the Jacobian at the optimum, Student t; "
-                           "M_TS0: likelihood-ratio interval of M_TS0 - M_TK0 (others held) plus M_TK0's",
+                   "ci95": "linearised (s^2 (G^T G)^-1, Student t) at each point of the profile over "
+                           "M_TS0 - M_TK0 inside its 95 % likelihood-ratio region, united",
                    "initial_state": "fixed" if set(STATE_NAMES) <= set(fixed) else "estimated"},
         "warnings": _warnings(names, values, ci, matrix, influential, alpha + residual, t, M, residual),
     }

@@ -30,6 +30,11 @@ def test_recovers_table1_within_its_own_intervals():
     assert report["residual_rms"] == pytest.approx(SIGMA, rel=0.05)
     assert abs(report["residual"]["lag1_autocorrelation"]) < 0.1
     assert report["warnings"] == []
+    # The likelihood-ratio region of one parameter: chi2 below F(1, N-p) ~ 3.84 lies inside the interval.
+    low, high = report["ci95"]["M_TS0"]
+    profile = report["profile"]
+    assert min(profile["chi2"]) == 0.0 and max(profile["chi2"]) > 3.84
+    assert all(low <= m <= high for m, chi2 in zip(profile["M_TS0"], profile["chi2"]) if chi2 < 3.8)
 
 
 def test_intervals_widen_in_proportion_to_the_noise():
