@@ -19,6 +19,8 @@ import ctypes
 import math
 import os
 import shutil
+import struct
+from pathlib import Path
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -102,6 +104,8 @@ class FmuRunner:
         self.model_description = read_model_description(str(fmu_path))
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.unzip_dir = extract(str(fmu_path))
+        for library in sorted(Path(self.unzip_dir, "binaries").glob("*/*.so")):
+            _check_elf(library)
         identifier = self.model_description.coSimulation.modelIdentifier
         fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
                         modelIdentifier=identifier, instanceName=instance_name or identifier)
@@ -261,6 +265,29 @@ class FmuRunner:
             yield
         except FMICallException as e:
             raise FmuError(e, [message for _, message in self.log]) from e
+
+
+def _check_elf(path):
+    """ValueError if the 64-bit little-endian ELF file ``path`` is shorter than its own headers say.
+
+    dlopen maps such a file beyond its end and the process dies of SIGBUS at
+    the first touch, before any error could be reported; other files are
+    left to dlopen.
+    """
+    data = path.read_bytes()
+    if data[:6] != b"\x7fELF\x02\x01":
+        return
+    if len(data) < 64:
+        raise ValueError(f"{path.name} is truncated ({len(data)} bytes, shorter than an ELF header)")
+    ph_offset, sh_offset = struct.unpack_from("<QQ", data, 32)
+    ph_size, ph_count, sh_size, sh_count = struct.unpack_from("<HHHH", data, 54)
+    need = max(sh_offset + sh_size * sh_count, ph_offset + ph_size * ph_count)
+    for i in range(ph_count):
+        if ph_offset + (i + 1) * ph_size <= len(data):
+            offset, size = struct.unpack_from("<Q16xQ", data, ph_offset + i * ph_size + 8)
+            need = max(need, offset + size)
+    if len(data) < need:
+        raise ValueError(f"{path.name} is truncated ({len(data)} bytes, its headers need {need})")
 
 
 class _Channel:

@@ -20,6 +20,10 @@ def _rezip(fmu_path, target, change):
                 zout.writestr(info, data)
 
 
+def _binary_truncated(name, data):
+    return data[: len(data) // 2] if name == "binaries/linux64/SteeringPendulum.so" else data
+
+
 def _binary_garbled(name, data):
     # Not a truncated ELF: dlopen maps that beyond the end of the file and
     # the host dies of SIGBUS before any error can be raised.
@@ -34,6 +38,7 @@ CORRUPTIONS = {
     "broken modelDescription": lambda src, dst: _rezip(
         src, dst, lambda n, d: d[:200] if n == "modelDescription.xml" else d),
     "garbled binary": lambda src, dst: _rezip(src, dst, _binary_garbled),
+    "truncated binary": lambda src, dst: _rezip(src, dst, _binary_truncated),
 }
 
 
@@ -49,6 +54,13 @@ def test_the_runner_raises_one_line_naming_the_file(corrupt_fmu):
         FmuRunner(corrupt_fmu)
     message = str(caught.value)
     assert message.startswith(f"cannot load FMU {corrupt_fmu}: ") and "\n" not in message
+
+
+def test_a_truncated_binary_is_named_before_dlopen_can_crash(fmu_path, tmp_path):
+    target = tmp_path / "SteeringPendulum.fmu"
+    CORRUPTIONS["truncated binary"](Path(fmu_path), target)
+    with pytest.raises(FmuFileError, match=r"SteeringPendulum\.so is truncated \(\d+ bytes, its headers need \d+\)"):
+        FmuRunner(target)
 
 
 def test_the_cli_exits_2_with_one_line(corrupt_fmu, capsys):
