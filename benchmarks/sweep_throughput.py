@@ -9,13 +9,19 @@ the medians. A few untimed runs first load each worker's FMU instance (the
 per-worker cache), so only runs are timed. Variant 4 at Table 1, forced at
 omega = 10 rad/s, the default RunSettings. The load average is printed
 before and after: other processes on the cores lower the speed-up.
+
+Beside it, in the same rounds, the same runs on a plain process pool of 1 and
+2 processes (no Dask, no result files): the speed-up this machine gives to
+two processes of this work, the ceiling for the Dask figure.
 """
 
 import argparse
+import multiprocessing
 import os
 import statistics
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 from harness.cli import DEFAULT_FMU, fmu_path
 from harness.sweep import (ResultStore, RunSettings, Sweep, dask_client, execute, fmu_guid, make_run, run_sweep,
@@ -38,6 +44,19 @@ def throughput(client, batch, path, out_dir):
     return len(batch) / (time.perf_counter() - start)
 
 
+def pool_throughput(pool, batch, path):
+    """Runs per second of ``batch`` on a process pool, the same task without Dask or result files."""
+    start = time.perf_counter()
+    list(pool.map(run_task, batch, [str(path)] * len(batch)))
+    return len(batch) / (time.perf_counter() - start)
+
+
+def _report(label, rates):
+    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    print(f"{label}: 1 worker {one:.2f} runs/s, 2 workers {two:.2f} runs/s, speed-up {two / one:.2f} "
+          f"(per round: {', '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[2]))})")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fmu", default=str(DEFAULT_FMU))
@@ -46,20 +65,24 @@ def main():
     args = parser.parse_args()
     path = fmu_path(args.fmu)
     batch = runs(args.runs, fmu_guid(path))
-    rates = {1: [], 2: []}
+    rates, pool_rates = {1: [], 2: []}, {1: [], 2: []}
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} before", flush=True)
-    with dask_client(n_workers=1) as one, dask_client(n_workers=2) as two, tempfile.TemporaryDirectory() as tmp:
-        clients = {1: one, 2: two}
+    spawn = multiprocessing.get_context("spawn")  # not fork: this process runs Dask's threads
+    with dask_client(n_workers=1) as one, dask_client(n_workers=2) as two, tempfile.TemporaryDirectory() as tmp, \
+            ProcessPoolExecutor(1, mp_context=spawn) as pool_one, ProcessPoolExecutor(2, mp_context=spawn) as pool_two:
+        clients, pools = {1: one, 2: two}, {1: pool_one, 2: pool_two}
         for n, client in clients.items():  # warm-up: each worker loads its FMU
             list(execute(batch[:2 * n], run_task, client, fmu_path=str(path)))
+            pool_throughput(pools[n], batch[:2 * n], path)
         for i in range(args.rounds):
             for n, client in clients.items():
                 rates[n].append(throughput(client, batch, path, f"{tmp}/{n}-{i}"))
-                print(f"round {i + 1}: {n} worker{'s' * (n > 1)}: {rates[n][-1]:6.2f} runs/s", flush=True)
-    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+                pool_rates[n].append(pool_throughput(pools[n], batch, path))
+                print(f"round {i + 1}: {n} worker{'s' * (n > 1)}: {rates[n][-1]:6.2f} runs/s on Dask, "
+                      f"{pool_rates[n][-1]:6.2f} on a process pool", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f} after")
-    print(f"median: 1 worker {one:.2f} runs/s, 2 workers {two:.2f} runs/s, speed-up {two / one:.2f} "
-          f"(per round: {', '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[2]))})")
+    _report("median on Dask", rates)
+    _report("median on a process pool (no Dask, the machine's ceiling)", pool_rates)
 
 
 if __name__ == "__main__":
