@@ -282,10 +282,9 @@ def _check_elf(path):
     ph_offset, sh_offset = struct.unpack_from("<QQ", data, 32)
     ph_size, ph_count, sh_size, sh_count = struct.unpack_from("<HHHH", data, 54)
     need = max(sh_offset + sh_size * sh_count, ph_offset + ph_size * ph_count)
-    for i in range(ph_count):
-        if ph_offset + (i + 1) * ph_size <= len(data):
-            offset, size = struct.unpack_from("<Q16xQ", data, ph_offset + i * ph_size + 8)
-            need = max(need, offset + size)
+    if len(data) >= need:  # the program headers are there: add the segments they map
+        segments = (struct.unpack_from("<Q16xQ", data, ph_offset + i * ph_size + 8) for i in range(ph_count))
+        need = max([need, *(offset + size for offset, size in segments)])
     if len(data) < need:
         raise ValueError(f"{path.name} is truncated ({len(data)} bytes, its headers need {need})")
 

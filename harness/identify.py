@@ -298,8 +298,8 @@ def _scales(guess, M, alpha):
     """
     a_max, m_max = float(np.max(np.abs(alpha))), float(np.max(np.abs(M)))
     J, k = abs(guess["J"]), abs(guess["k"])
-    floors = {"J": J, "k": max(k, 0.01 * m_max / max(a_max, 1e-12)), "mu": 0.05 * math.sqrt(J * k), "alpha_0": 0.1 * a_max,
-              "M_TK0": 0.05 * m_max, "delta": 0.05 * m_max, "alpha_start": 0.1 * a_max,
+    floors = {"J": J, "k": max(k, 0.01 * m_max / max(a_max, 1e-12)), "mu": 0.05 * math.sqrt(J * k),
+              "alpha_0": 0.1 * a_max, "M_TK0": 0.05 * m_max, "delta": 0.05 * m_max, "alpha_start": 0.1 * a_max,
               "alpha_dot_start": 0.1 * a_max * math.sqrt(k / J)}
     return {name: max(abs(guess[name]), floor, 1e-12) for name, floor in floors.items()}
 
@@ -428,15 +428,6 @@ def _local_stage(problem, scales, max_evaluations, workers, tolerance=1e-10):
 
 # --- uncertainty -----------------------------------------------------------------
 
-def _to_physical(problem):
-    """Names of the estimated quantities (report order) and the matrix T that picks them from x."""
-    names = [name for name in (*PARAMETER_NAMES, *STATE_NAMES) if name in problem.free]
-    T = np.zeros((len(names), len(problem.free)))
-    for i, name in enumerate(names):
-        T[i, problem.free.index(name)] = 1.0
-    return names, T
-
-
 def _uncertainty(problem, x, G, residual, scales):
     """Covariance of the estimates from the Jacobian ``G`` (rad per unit of x) and the residual.
 
@@ -461,9 +452,10 @@ def _uncertainty(problem, x, G, residual, scales):
         norms = np.linalg.norm(G[:, active], axis=0)
         scaled = G[:, active] / norms
         cov_x[np.ix_(active, active)] = s * s * np.linalg.pinv(scaled.T @ scaled) / np.outer(norms, norms)
-    names, T = _to_physical(problem)
-    influential = (np.abs(T) @ (~active).astype(float)) == 0.0
-    cov = T @ cov_x @ T.T
+    names = [name for name in (*PARAMETER_NAMES, *STATE_NAMES) if name in problem.free]  # report order
+    order = [problem.free.index(name) for name in names]
+    influential = active[order]
+    cov = cov_x[np.ix_(order, order)]
     cov[~influential, :] = cov[:, ~influential] = np.nan
     return names, cov, influential, s
 
