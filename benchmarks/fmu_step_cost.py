@@ -18,7 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from pythonfmu import FmuBuilder
 
-import build_fmu
+from phaseplane.fmi import build as build_fmu
 
 TRIVIAL = textwrap.dedent('''
     from pythonfmu import Fmi2Causality, Fmi2Slave, Real

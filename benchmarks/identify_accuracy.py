@@ -1,14 +1,14 @@
 """Accuracy and cost of ``phaseplane identify`` on synthetic records at the paper's noise level.
 
 For each noise seed: Table 1 parameters (with M_TS0 = 0.25 N.m so that static
-friction is distinct), the input of :func:`harness.identify.design_input`
+friction is distinct), the input of :func:`phaseplane.identification.design.design_input`
 (multi-sine from 0.25 to 3 omega_0 under an amplitude staircase, seed 0),
 sampled at Ts = 1 ms and held over each step, 10 s long; alpha plus white
 noise of power np = 5e-10 rad^2/Hz (sigma = sqrt(np/Ts) = 7.1e-4 rad). All
 six parameters and the initial state are estimated. Prints the relative error
 of each estimate, whether the truth lies in its 95 % interval, and the wall
 times. First it times one simulation of the record in process
-(``steering_pendulum.model.Pendulum``) and through the FMU (``FmuRunner``).
+(``phaseplane.model.Pendulum``) and through the FMU (``FmuRunner``).
 
 Run: ``.venv/bin/python benchmarks/identify_accuracy.py [--seeds 1 2] [--workers 2]``
 """
@@ -19,8 +19,10 @@ import time
 
 import numpy as np
 
-from harness.identify import design_input, identify, simulate
-from harness.noise import sigma_from_power
+from phaseplane.identification.design import design_input
+from phaseplane.identification.estimate import identify
+from phaseplane.identification.simulator import simulate_record
+from phaseplane.noise import sigma_from_power
 
 TRUE = {"J": 0.5, "mu": 0.5, "k": 100.0, "alpha_0": 0.01, "M_TK0": 0.2, "M_TS0": 0.25}
 TARGET = {"J": 0.02, "mu": 0.02, "k": 0.02, "alpha_0": 0.10, "M_TK0": 0.10, "M_TS0": 0.10}
@@ -29,11 +31,11 @@ STEP, DURATION, POWER = 1e-3, 10.0, 5e-10
 
 def time_simulators(t, M):
     """Seconds per step of one simulation of the record, in process and through the FMU."""
-    from build_fmu import build
-    from harness.driver import FmuRunner
+    from phaseplane.fmi.build import build
+    from phaseplane.fmi.driver import FmuRunner
 
     clock = time.perf_counter()
-    simulate(TRUE, t, M)
+    simulate_record(TRUE, t, M)
     in_process = (time.perf_counter() - clock) / (t.size - 1)
     with tempfile.TemporaryDirectory() as folder, FmuRunner(build(folder)) as runner:
         clock = time.perf_counter()
@@ -51,7 +53,7 @@ def main():
     in_process, fmu = time_simulators(t, M)
     print(f"one simulation of {t.size - 1} steps: in process {1e6 * in_process:.1f} us/step, "
           f"FMU via FmuRunner {1e6 * fmu:.1f} us/step")
-    clean = simulate(TRUE, t, M)
+    clean = simulate_record(TRUE, t, M)
     sigma = sigma_from_power(POWER, STEP)
     print(f"record {DURATION} s at Ts = {STEP} s, noise sigma = {sigma:.3g} rad, max|alpha| = "
           f"{np.max(np.abs(clean)):.3g} rad; targets: k, J, mu 2 %, alpha_0, M_TK0, M_TS0 10 %")

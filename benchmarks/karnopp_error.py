@@ -2,9 +2,9 @@
 exact solver, for velocity windows e and internal steps h.
 
 Variant 4 forced (Table 1), 20 s, alpha compared at every 1 ms point, with
-M_TS0 = M_TK0 and with M_TS0 > M_TK0. Runs the model in-process (the same
-code the FMU runs). Prints max |alpha_karnopp - alpha_exact| in rad and the
-observed order in e between successive windows.
+M_TS0 = M_TK0 and with M_TS0 > M_TK0, through the package's FMU. Prints
+max |alpha_karnopp - alpha_exact| in rad and the observed order in e
+between successive windows.
 
     python benchmarks/karnopp_error.py [--t-end 20]
 """
@@ -12,7 +12,9 @@ observed order in e between successive windows.
 import argparse
 import math
 
-from steering_pendulum.model import Pendulum
+import numpy as np
+
+import phaseplane as pp
 
 WINDOWS = (1e-3, 1e-4, 1e-5)
 STEPS = (1e-4, 1e-5)
@@ -20,15 +22,8 @@ CASES = {"M_TS0 = M_TK0 = 0.2": {}, "M_TS0 = 0.3 > M_TK0 = 0.2": {"M_TS0": 0.3}}
 
 
 def alpha_record(parameters, t_end, h=1e-3):
-    model = Pendulum()
-    for name, value in parameters.items():
-        model.set(name, value)
-    model.initialize(0.0)
-    record = []
-    for i in range(round(t_end / h)):
-        model.do_step(i * h, h)
-        record.append(model.get("alpha"))
-    return record
+    """alpha (rad) at every communication point of a forced run of variant 4."""
+    return pp.simulate(t_stop=t_end, step=h, outputs=("alpha",), **parameters)["alpha"]
 
 
 def main():
@@ -43,7 +38,7 @@ def main():
             errors = []
             for e in WINDOWS:
                 karnopp = alpha_record({**case, "solver": 1, "epsilon": e, "h_karnopp": h}, args.t_end)
-                errors.append(max(abs(a - b) for a, b in zip(karnopp, exact)))
+                errors.append(float(np.max(np.abs(karnopp - exact))))
             orders = [math.log10(a / b) for a, b in zip(errors, errors[1:])]
             print(f"{label:<28} {h:>11g} " + " ".join(f"{x:10.2e}" for x in errors)
                   + "  " + ", ".join(f"{o:.2f}" for o in orders))

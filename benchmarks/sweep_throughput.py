@@ -1,6 +1,6 @@
 """Sweep throughput on Dask: runs per second with 1 and 2 worker processes, measured side by side.
 
-    python benchmarks/sweep_throughput.py [--fmu dist/SteeringPendulum.fmu] [--runs 16] [--rounds 4]
+    python benchmarks/sweep_throughput.py [--fmu FILE.fmu] [--runs 16] [--rounds 4]
 
 Each round times the same set of runs on a 1-worker and a 2-worker
 LocalCluster, started once each beforehand (start-up is not throughput), so
@@ -23,9 +23,11 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from harness.cli import DEFAULT_FMU, fmu_path
-from harness.sweep import (ResultStore, RunSettings, Sweep, dask_client, execute, fmu_guid, make_run, run_sweep,
-                           run_task)
+from phaseplane.fmi.default_fmu import resolve_fmu
+from phaseplane.studies.cluster import dask_client
+from phaseplane.studies.runs import execute, fmu_guid, make_run, run_task
+from phaseplane.studies.settings import RunSettings
+from phaseplane.studies.sweep import ResultStore, Sweep, run_sweep
 
 # The default run: 40 s of transient, 20 steady periods, 64 steps per period.
 SETTINGS = RunSettings()
@@ -59,11 +61,11 @@ def _report(label, rates):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fmu", default=str(DEFAULT_FMU))
+    parser.add_argument("--fmu", help="the FMU (default: the package's own)")
     parser.add_argument("--runs", type=int, default=16, help="runs per measurement (default 16)")
     parser.add_argument("--rounds", type=int, default=4, help="measurements per worker count (default 4)")
     args = parser.parse_args()
-    path = fmu_path(args.fmu)
+    path = resolve_fmu(args.fmu)
     batch = runs(args.runs, fmu_guid(path))
     rates, pool_rates = {1: [], 2: []}, {1: [], 2: []}
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} before", flush=True)

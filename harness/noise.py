@@ -2,7 +2,7 @@
 
 The paper gives the noise as Simulink's Band-Limited White Noise "power"
 ``np`` (rad^2/Hz, the height of the power spectral density); sampled at
-``Ts`` its standard deviation is ``sqrt(np / Ts)`` (SPEC.md section 1):
+``Ts`` its standard deviation is ``sqrt(np / Ts)`` (fmu_src/README.md, Table 1):
 np = 5e-10 rad^2/Hz at Ts = 1e-3 s gives sigma = 7.07e-4 rad.
 """
 
@@ -28,3 +28,13 @@ def add_noise(alpha, sigma, seed=0):
     alpha = _validate.signal(alpha, "alpha")
     sigma = _validate.nonnegative(sigma, "noise sigma")
     return alpha + np.random.default_rng(seed).normal(0.0, sigma, alpha.size) if sigma else alpha.copy()
+
+
+def noise_sigma(noise, sample_time):
+    """Standard deviation (rad) of noise settings ``{"np": power}`` or ``{"sigma": sigma}`` (or none: 0).
+
+    A power np (rad^2/Hz) is sampled at ``sample_time`` (s), Simulink's convention.
+    """
+    if "np" in noise:
+        return sigma_from_power(noise["np"], sample_time)
+    return float(noise.get("sigma", 0.0))

@@ -9,7 +9,7 @@ to the record and does not act on the model.
 
 import tomllib
 
-from steering_pendulum.parameters import INPUTS, PARAMETERS
+from .model.parameters import INPUTS, PARAMETERS
 
 PAPER_NAMES = {v.paper_name: name for name, v in PARAMETERS.items() if v.paper_name}
 NOISE_NAMES = ("np", "sigma")

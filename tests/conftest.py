@@ -1,17 +1,22 @@
 """Fixtures shared by the test suite: the FMU, built once per session, and a driver on it."""
 
+from pathlib import Path
+
 import pytest
 
-from harness.driver import FmuRunner
+from phaseplane.fmi.driver import FmuRunner
+
+# The model sources under test: the checkout's (the same as the installed
+# phaseplane.model under an editable install; CI installs a copy).
+MODEL_DIR = Path(__file__).resolve().parents[1] / "fmu_src" / "steering_pendulum"
 
 
 @pytest.fixture(scope="session")
 def fmu_path(tmp_path_factory):
-    """SteeringPendulum.fmu built by build_fmu.build into a session directory."""
-    # Imported here: tests that never touch the FMU need neither pythonfmu nor
-    # an installed steering_pendulum to be collected.
-    from build_fmu import build
-    return build(tmp_path_factory.mktemp("fmu"))
+    """SteeringPendulum.fmu built from the checkout's model sources into a session directory."""
+    # Imported here: tests that never touch the FMU need no pythonfmu to be collected.
+    from phaseplane.fmi.build import build
+    return build(tmp_path_factory.mktemp("fmu"), MODEL_DIR)
 
 
 @pytest.fixture

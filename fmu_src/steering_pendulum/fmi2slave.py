@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation binding of :class:`steering_pendulum.model.Pendulum`.
+"""FMI 2.0 co-simulation binding of :class:`model.Pendulum`.
 
 The only module that imports pythonfmu. It maps FMI variables (named and
 typed by ``parameters.py``) onto one ``Pendulum`` and translates errors into
@@ -10,8 +10,11 @@ FMI statuses:
 - a step that cannot be taken: the StepError message is logged with status
   error and ``do_step`` returns False, i.e. fmi2Discard.
 
-pythonfmu's C++ loader finds the class in this file by a regular expression on
-its ``class`` line, so that line must keep the form ``class X(Fmi2Slave):``.
+In the FMU this file is pythonfmu's entry module, top level beside the model
+package, which the build packs under a name of its own
+(``steering_pendulum_<hash of the sources>``, so that an FMU runs the code it
+carries whatever else its host has imported): the build rewrites the relative
+imports below (lines starting ``from .``) to name it.
 """
 
 import ctypes
@@ -22,8 +25,8 @@ import traceback
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from steering_pendulum.model import Pendulum, StepError
-from steering_pendulum.parameters import INPUTS, OUTPUTS, PARAMETERS, ParameterError
+from .model import Pendulum, StepError
+from .parameters import INPUTS, OUTPUTS, PARAMETERS, ParameterError
 
 _SCALAR_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 

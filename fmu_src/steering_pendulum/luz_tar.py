@@ -3,8 +3,10 @@
 ``luz`` (Polish for "play") is the dead zone of the freeplay: the spring
 moment is ``k*luz(alpha, alpha_0)``. ``tar`` (Polish for "friction") is its
 inverse, the viscous + Coulomb characteristic: the slipping friction moment is
-``mu*tar(alpha_dot, M_TK0/mu)``. The model writes it as
-``mu*alpha_dot + M_TK0*sgn(alpha_dot)`` so that mu = 0 works.
+``mu*tar(alpha_dot, M_TK0/mu) = mu*alpha_dot + M_TK0*sgn(alpha_dot)``, which
+the solvers use in the second form, so that mu = 0 works, with :func:`sgn`; at
+alpha_dot = 0 tar is the whole set [-M_TK0, M_TK0] and the stuck mode decides
+the moment taken.
 """
 
 
@@ -21,12 +23,3 @@ def sgn(x):
     """Sign as -1.0, 0.0 or 1.0."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
-
-def tar(v, a):
-    """Inverse dead zone ``v + a*sgn(v)`` for ``v != 0``.
-
-    At ``v == 0`` the characteristic is the whole segment ``[-a, a]``; this
-    function returns 0 there, and the stuck mode of the model decides the
-    value actually taken (the holding moment).
-    """
-    return v + a * sgn(v)

@@ -5,7 +5,7 @@ registration) and the build script (units, min values and descriptions in
 modelDescription.xml), so that the three can never disagree.
 
 Defaults are Table 1 of Zardecki and Debowski (2017) as corrected in
-SPEC.md section 2: the forced variant 4 (freeplay and dry friction).
+fmu_src/README.md: the forced variant 4 (freeplay and dry friction).
 """
 
 import math

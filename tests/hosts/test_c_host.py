@@ -2,7 +2,7 @@
 
 The C host dlopens the FMU binary with no LD_PRELOAD, PYTHONHOME or
 LD_LIBRARY_PATH: the binary finds the build machine's libpython through its
-own needed libraries (build_fmu.link_python_runtime).
+own needed libraries (phaseplane.fmi.build.link_python_runtime).
 """
 
 import os
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 
-import build_fmu
+from phaseplane.fmi import build as build_fmu
 
 C_HOST = Path(__file__).with_name("c_host.c")
 CASES = {

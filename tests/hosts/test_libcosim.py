@@ -15,8 +15,8 @@ from libcosimpy.CosimManipulator import CosimManipulator
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from harness.fresh_process import zero_order_hold
-from harness.regress import MODEL, load_case
+from phaseplane.fmi.fresh_process import zero_order_hold
+from phaseplane.studies.regress import MODEL, load_case
 
 REFERENCE = Path(__file__).parents[1] / "reference"
 CASES = sorted(path.parent.name for path in REFERENCE.glob(f"*/{MODEL}_ref.csv"))

@@ -1,0 +1,369 @@
+"""Build ``SteeringPendulum.fmu`` (FMI 2.0 co-simulation) from the model package.
+
+The model package (``fmu_src/steering_pendulum/``, installed as
+:mod:`phaseplane.model`) is packed into ``resources/`` under a name of its own,
+``steering_pendulum_<hash>``, the hash being that of its sources; its binding
+``fmi2slave.py`` goes beside it as pythonfmu's entry module
+``steering_pendulum_<hash>_fmi2slave``, its relative imports made to name the
+package. Python keeps one module per name in a process: under a shared name
+an FMU would run whatever copy its host (or an earlier FMU) had imported
+first, not the code it carries.
+
+The modelDescription.xml that pythonfmu writes is completed (units, min/max,
+InitialUnknowns), ``documentation/index.html`` is added, both from the packed
+copy's own ``parameters.py``, and the archive is written so that the same
+sources give the same bytes: sorted entries, fixed timestamps, a GUID that is
+a hash of the content and no generation date (unless SOURCE_DATE_EPOCH is set,
+which then fixes both).
+
+On Linux the binary is also linked to the build machine's libpython (see
+:func:`link_python_runtime`), so that a host that is not a Python process
+can load it; without a C compiler, patchelf or a shared libpython the build
+warns and keeps pythonfmu's plain binary, which loads in Python hosts only.
+"""
+
+import contextlib
+import datetime
+import hashlib
+import html
+import importlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import uuid
+import warnings
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+MODEL_NAME = "SteeringPendulum"
+LINUX_BINARY = f"binaries/linux64/{MODEL_NAME}.so"
+# Beside the binary in the FMU; found through the binary's RUNPATH $ORIGIN.
+PYGLOBAL_SHIM = f"{MODEL_NAME}_pyglobal.so"
+
+# SI base-unit exponents of every unit the variable table uses (rad is a
+# base unit of its own in FMI 2.0).
+BASE_UNITS = {
+    "rad": {"rad": 1},
+    "rad/s": {"s": -1, "rad": 1},
+    "s": {"s": 1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+}
+
+EQUATIONS = """\
+luz(x, a) = x - a  if x > a,  0  if |x| <= a,  x + a  if x < -a    (freeplay dead zone)
+
+M_w(t)    = luz(M_w0*sin(omega*t + phi), luz_gen) + M_ext           (M_ext held over a step)
+M_spring  = k*luz(alpha, alpha_0)
+
+slipping (alpha_dot != 0):
+    J*alpha_ddot = M_w - M_spring - mu*alpha_dot - M_TK0*sgn(alpha_dot)
+stuck (alpha_dot == 0):
+    J*alpha_ddot = luz(M_w - M_spring, M_TS0)
+    i.e. the wheel stays stuck while |M_w - M_spring| <= M_TS0 and breaks away towards
+    sgn(M_w - M_spring) when the static friction moment is exceeded."""
+
+# The binding, fmi2slave.py, imports the model with relative imports; in the
+# FMU it is pythonfmu's entry module, top level beside the packed package,
+# so there they name the package.
+BINDING = "fmi2slave.py"
+
+
+def default_model_dir():
+    """The installed model package's folder (:mod:`phaseplane.model`)."""
+    from .. import model
+
+    return Path(model.__file__).resolve().parent
+
+
+def model_sources(model_dir):
+    """The model package's Python files, ``{relative path: bytes}``, sorted."""
+    model_dir = Path(model_dir)
+    files = sorted(p for p in model_dir.rglob("*.py") if "__pycache__" not in p.parts)
+    if not files:
+        raise ValueError(f"no model package in {model_dir}: no Python file there")
+    return {p.relative_to(model_dir).as_posix(): p.read_bytes() for p in files}
+
+
+def package_name(sources):
+    """``steering_pendulum_<12 hex digits>``: the private name of a model package, by its sources."""
+    digest = hashlib.sha256()
+    for name, data in sources.items():
+        digest.update(name.encode() + b"\0" + data + b"\0")
+    return f"steering_pendulum_{digest.hexdigest()[:12]}"
+
+
+def build(dest="dist", model_dir=None):
+    """Build the FMU into directory ``dest``.
+
+    Parameters
+    ----------
+    dest : str or path-like
+        Output directory (created).
+    model_dir : str or path-like, optional
+        The model package's folder (default: the installed
+        :mod:`phaseplane.model`, see :func:`default_model_dir`).
+
+    Returns
+    -------
+    pathlib.Path
+        Path of ``dest/SteeringPendulum.fmu``.
+    """
+    sources = model_sources(model_dir or default_model_dir())
+    package = package_name(sources)
+    target = Path(dest) / f"{MODEL_NAME}.fmu"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    binding = sources.pop(BINDING)
+    entries = {f"resources/{package}/{name}": data for name, data in sources.items()}
+    entry = f"{package}_fmi2slave"
+    entries[f"resources/{entry}.py"] = _entry_module(binding, package)
+    entries["resources/slavemodule.txt"] = entry.encode()
+    entries.update(_pythonfmu_runtime())
+    with _packed(entries, package, entry) as (slave, parameters):
+        root = slave(instance_name="build", resources="").to_xml(
+            {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True})
+        variables = {**parameters.PARAMETERS, **parameters.INPUTS, **parameters.OUTPUTS}
+    entries.update(link_python_runtime(entries[LINUX_BINARY]))
+    complete_model_description(root, variables)
+    entries["documentation/index.html"] = documentation(variables).encode("utf-8")
+    entries["modelDescription.xml"] = _with_content_guid(root, entries)
+    _write_zip(target, entries)
+    return target
+
+
+def _pythonfmu_runtime():
+    """pythonfmu's Python package (the FMU carries it for hosts without one) and its binaries."""
+    import pythonfmu
+
+    here = Path(pythonfmu.__file__).parent
+    entries = {f"resources/pythonfmu/{p.name}": p.read_bytes() for p in sorted(here.glob("*.py"))}
+    for p in sorted((here / "resources" / "binaries").glob("*/*")):
+        if p.suffix in (".so", ".dll", ".dylib"):
+            entries[f"binaries/{p.parent.name}/{MODEL_NAME}{p.suffix}"] = p.read_bytes()
+    return entries
+
+
+def _entry_module(binding, package):
+    """The binding's source with its relative imports naming ``package``."""
+    lines = binding.decode("utf-8").splitlines(keepends=True)
+    relative = [i for i, line in enumerate(lines) if line.startswith("from .")]
+    if not relative:
+        raise ValueError(f"{BINDING} imports nothing from the model package (no 'from .' line)")
+    for i in relative:
+        lines[i] = f"from {package}." + lines[i].removeprefix("from .")
+    return "".join(lines).encode("utf-8")
+
+
+@contextlib.contextmanager
+def _packed(entries, package, entry):
+    """The packed binding class and parameter table, imported as the FMU will, and forgotten afterwards."""
+    with tempfile.TemporaryDirectory(prefix="build_fmu_") as tmp:
+        for name, data in entries.items():
+            if name.startswith(f"resources/{package}") or name == f"resources/{entry}.py":
+                path = Path(tmp, name.removeprefix("resources/"))
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(data)
+        sys.path.insert(0, tmp)
+        try:
+            yield (getattr(importlib.import_module(entry), MODEL_NAME),
+                   importlib.import_module(f"{package}.parameters"))
+        finally:
+            sys.path.remove(tmp)
+            for name in [m for m in sys.modules if m == entry or m == package or m.startswith(package + ".")]:
+                del sys.modules[name]
+
+
+# A library loaded as DT_NEEDED of a dlopen'ed object gets local symbol scope,
+# so the extension modules Python imports later (math, _ctypes, _json) could
+# not resolve Py* symbols. The constructor runs when the host dlopens the FMU
+# binary, before fmi2Instantiate starts Python, and promotes the already
+# loaded libpython to global scope. In a Python host libpython (or the
+# executable) is global already and this changes nothing.
+_PYGLOBAL_SOURCE = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+
+__attribute__((constructor)) static void promote_libpython(void)
+{
+    if (!dlopen(LIBPYTHON, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL))
+        fprintf(stderr, "SteeringPendulum: cannot give " LIBPYTHON " global scope: %s\n", dlerror());
+}
+"""
+
+
+def link_python_runtime(binary):
+    """Make the Linux FMU binary load the build machine's Python by itself.
+
+    pythonfmu's binary leaves the Py* symbols to the host process. This
+    records libpython (by soname, searched in the build Python's LIBDIR via
+    RUNPATH, or in LD_LIBRARY_PATH, which takes precedence) and a shim that
+    gives it global scope as needed libraries of the binary.
+
+    Parameters
+    ----------
+    binary : bytes
+        pythonfmu's ``binaries/linux64/<model>.so``.
+
+    Returns
+    -------
+    dict
+        FMU entries to replace or add: the patched binary and the shim; empty
+        (with a warning) when the build machine cannot make them.
+    """
+    libpython, libdir = sysconfig.get_config_var("INSTSONAME"), sysconfig.get_config_var("LIBDIR")
+    compiler, patchelf = shutil.which(os.environ.get("CC", "cc")), _patchelf()
+    missing = [what for what, ok in (("a C compiler (cc or $CC)", compiler), ("patchelf", patchelf),
+                                     ("a shared libpython", sysconfig.get_config_var("Py_ENABLE_SHARED")))
+               if not ok]
+    if missing or not sys.platform.startswith("linux"):
+        warnings.warn(f"{LINUX_BINARY} left as pythonfmu built it: it loads in Python hosts only "
+                      f"(missing: {', '.join(missing) or 'a Linux build machine'})", stacklevel=2)
+        return {}
+    with tempfile.TemporaryDirectory(prefix="pyglobal_") as tmp:
+        tmp = Path(tmp)
+        (tmp / "pyglobal.c").write_text(_PYGLOBAL_SOURCE)
+        # Relative names, run in tmp: no temporary path reaches the output.
+        subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-s", f'-DLIBPYTHON="{libpython}"',
+                        "-o", PYGLOBAL_SHIM, "pyglobal.c"], cwd=tmp, check=True)
+        (tmp / "fmu.so").write_bytes(binary)
+        subprocess.run([patchelf, "--add-needed", libpython, "--add-needed", PYGLOBAL_SHIM,
+                        "--set-rpath", f"$ORIGIN:{libdir}", "fmu.so"], cwd=tmp, check=True)
+        return {LINUX_BINARY: (tmp / "fmu.so").read_bytes(),
+                f"binaries/linux64/{PYGLOBAL_SHIM}": (tmp / PYGLOBAL_SHIM).read_bytes()}
+
+
+def _patchelf():
+    # The PyPI wheel installs the executable beside this interpreter, which
+    # need not be on PATH (a venv not activated).
+    beside = Path(sys.executable).with_name("patchelf")
+    return str(beside) if beside.is_file() else shutil.which("patchelf")
+
+
+def complete_model_description(root, variables):
+    """Add to pythonfmu's modelDescription what it cannot express.
+
+    UnitDefinitions, the unit and min/max of each variable (``variables``:
+    the model's table, by name), the InitialUnknowns, and no generation date
+    unless SOURCE_DATE_EPOCH is set.
+    """
+    root.attrib.pop("generationDateAndTime")
+    if "SOURCE_DATE_EPOCH" in os.environ:
+        root.set("generationDateAndTime", _source_date().strftime("%Y-%m-%dT%H:%M:%SZ"))
+    root.insert(list(root).index(root.find("CoSimulation")) + 1, _unit_definitions(variables))
+    for scalar in root.find("ModelVariables"):
+        spec = variables[scalar.get("name")]
+        typed = scalar[0]
+        if spec.unit:
+            typed.set("unit", spec.unit)
+        for attribute, value in (("min", spec.minimum), ("max", spec.maximum)):
+            if value is not None:
+                typed.set(attribute, _xml_number(value, spec.type))
+    structure = root.find("ModelStructure")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for unknown in structure.find("Outputs"):
+        ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+
+
+def _unit_definitions(variables):
+    definitions = ET.Element("UnitDefinitions")
+    for unit in dict.fromkeys(spec.unit for spec in variables.values() if spec.unit):
+        element = ET.SubElement(definitions, "Unit", name=unit)
+        ET.SubElement(element, "BaseUnit", {base: str(exponent) for base, exponent in BASE_UNITS[unit].items()})
+    return definitions
+
+
+def _xml_number(value, type_):
+    # Same notation as pythonfmu's start values: 16 significant digits.
+    return str(int(value)) if type_ == "Integer" else f"{value:.16g}"
+
+
+def _source_date():
+    return datetime.datetime.fromtimestamp(int(os.environ["SOURCE_DATE_EPOCH"]), datetime.timezone.utc)
+
+
+def _with_content_guid(root, entries):
+    """Serialised modelDescription whose guid is a hash of the whole FMU content."""
+    root.set("guid", "")
+    ET.indent(root)
+    digest = hashlib.sha256(ET.tostring(root, encoding="UTF-8"))
+    for name in sorted(entries):
+        digest.update(name.encode("utf-8") + b"\0" + entries[name])
+    root.set("guid", str(uuid.uuid5(uuid.NAMESPACE_URL, f"urn:sha256:{digest.hexdigest()}")))
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _write_zip(target, entries):
+    date_time = _source_date().timetuple()[:6] if "SOURCE_DATE_EPOCH" in os.environ else (1980, 1, 1, 0, 0, 0)
+    with zipfile.ZipFile(target, "w") as zf:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=date_time)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.create_system = 3  # Unix, whatever the build platform
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            zf.writestr(info, entries[name], compresslevel=9)
+
+
+def documentation(variables):
+    """documentation/index.html: the equations and the table of ``variables`` (by name)."""
+    rows = "\n".join(_variable_row(spec) for spec in variables.values())
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{MODEL_NAME}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; line-height: 1.4; }}
+table {{ border-collapse: collapse; }}
+th, td {{ border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: left; vertical-align: top; }}
+td.number {{ text-align: right; }}
+pre {{ background: #f6f6f6; padding: 0.8em; }}
+</style>
+</head>
+<body>
+<h1>{MODEL_NAME}</h1>
+<p>Torsional pendulum of a motorcycle steering system with angular freeplay and stick-slip
+friction: eq. (14) of D. Żardecki and A. Dębowski, "Method of analysing torsional vibrations in
+the motorcycle steering system in the phase plane", Archiwum Motoryzacji 76(2), 2017. The wheel of
+inertia J sits on an elastic shaft of stiffness k mounted with freeplay 2*alpha_0; its bearing has
+viscous damping mu and dry friction (kinetic M_TK0, static M_TS0).</p>
+<p>The FMU implements the following equations:</p>
+<pre>
+{html.escape(EQUATIONS)}
+</pre>
+<p>Solver 0 (<code>exact</code>, the default) locates the zero-velocity crossings, the freeplay
+edges, breakaway and the generator's switching instants in time inside a communication step, and
+solves each mode in closed form, so the result does not depend on the communication step size;
+its breakaway threshold is max(M_TS0, M_TK0), the exact (Filippov) solution when M_TS0 &lt; M_TK0.
+Solver 1 (<code>karnopp</code>) is the paper's Simulink scheme: a fixed internal step
+<code>h_karnopp</code>, with |alpha_dot| &lt;= epsilon treated as stuck and the velocity reset
+("hard zeroing").</p>
+<p>A bad parameter or input value makes fmi2SetReal / fmi2SetInteger fail (pythonfmu reports
+fmi2Fatal) with a log message that names the variable and its allowed range; a step that cannot be
+taken (step size &lt;= 0, not finite, not at the FMU's time) returns fmi2Discard with a message.
+FMU state get/set and serialisation are supported.</p>
+<h2>Variables</h2>
+<table>
+<tr><th>Variable</th><th>Start</th><th>Unit</th><th>Causality</th><th>Variability</th>
+<th>Allowed</th><th>Description</th></tr>
+{rows}
+</table>
+</body>
+</html>
+"""
+
+
+def _variable_row(spec):
+    start = "" if spec.causality == "output" else repr(spec.start)
+    allowed = spec.allowed() if spec.causality != "output" else ""
+    cells = (f"<td>{spec.name}</td>", f'<td class="number">{start}</td>', f"<td>{spec.unit or ''}</td>",
+             f"<td>{spec.causality}</td>", f"<td>{spec.variability}</td>", f"<td>{html.escape(allowed)}</td>",
+             f"<td>{html.escape(spec.description)}</td>")
+    return "<tr>" + "".join(cells) + "</tr>"
+

@@ -1,0 +1,717 @@
+"""Identification of J, mu, k, alpha_0, M_TK0, M_TS0 from a record of moment and angle.
+
+The record's moment ``M_w(t)`` is applied to the model as the external moment
+``M_ext`` (built-in generator off, ``M_w0 = 0``), each sample held over the
+step that follows it, the FMI 2.0 co-simulation rule. The angle ``alpha(t)``
+may carry measurement noise; the fit minimises the sum of squared
+differences between it and the simulated angle (output error).
+
+Stages
+------
+1. *Equation error* (no simulation): ``J*a'' + mu*a' + k*luz(a, alpha_0) +
+   M_TK0*sgn(a') = M_w`` is linear in J, mu, k, M_TK0 for given alpha_0, so a
+   scan over alpha_0 with linear least squares on the equation filtered by a
+   modulating function gives a first guess (biased, but near).
+2. *Global*: ``scipy.optimize.differential_evolution`` (seeded) of the output
+   error on the first ``global_window`` seconds, in a box around the guess.
+3. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
+   output error, the initial state included, on the first ``2*global_window``
+   seconds, then on doubling lengths up to the whole record, each fit
+   starting from the last; delta (below) held, since the output error is a
+   staircase in it (a breakaway can only happen at a sample step). Then a
+   1-D search of delta on the whole record and a fit of the others there.
+4. *Profile* of delta: the others refitted at delta values stepping out from
+   the optimum until the 95 % likelihood-ratio region is left; the estimate
+   is the profile's best point.
+
+The simulator is :func:`phaseplane.identify.simulator.simulate_record`: the model's own solver in process,
+the code the FMU wraps, with the exact (event-located) solver: no velocity
+window, so finite differences of the output are clean.
+
+Parametrisation: ``M_TS0 = M_TK0 + delta`` with ``delta >= 0`` (the model
+treats any ``M_TS0 < M_TK0`` as ``M_TK0``), all parameters ``>= 0`` and
+``J > 0``, by the bounds of the local stage.
+
+Uncertainty: at each profile point inside the region, the covariance
+``s^2 (G^T G)^-1`` from the Jacobian ``G`` of the simulated angle and the
+residual variance ``s^2`` (linearisation, delta held; Student t quantile at
+the optimum), the intervals of all points united (see :func:`_intervals`).
+Linearising across delta instead gave intervals of mu and M_TS0 three times
+too narrow: mu and M_TK0 follow a valley as delta moves. A parameter whose
+influence on the angle is negligible is reported with no interval
+(``None``).
+"""
+
+import contextlib
+import math
+import multiprocessing
+import time
+
+import numpy as np
+from scipy import optimize, signal, stats
+
+from .. import _validate
+from ..model.model import StepError
+from .simulator import PARAMETER_NAMES, simulate_record
+
+STATE_NAMES = ("alpha_start", "alpha_dot_start")
+# The optimizer's variables: M_TS0 is replaced by delta = M_TS0 - M_TK0 >= 0.
+_VARIABLES = ("J", "mu", "k", "alpha_0", "M_TK0", "delta", "alpha_start", "alpha_dot_start")
+
+# A parameter whose 100 % change moves the simulated angle by less than this
+# fraction of the noise level (rms over the record) has no influence.
+NO_INFLUENCE = 1e-3
+CORRELATION_LIMIT = 0.99
+# Relative finite-difference step of the Jacobian. The input is held over each
+# sample step, so a breakaway (|M_net| > M_TS0) or a stick happens at a step
+# boundary: the angle is a staircase in M_TS0 (and has small jumps in the
+# others). A step of 1 % spans many stairs and gives the mean slope; a tiny
+# one sees a zero or an infinite derivative.
+_FD_STEP = 1e-2
+# Windows (s) of the equation-error guess: the smoothing that gives sgn(a')
+# and luz(a), and the modulating function that averages the noise.
+_DETECT_WINDOW = 0.15
+_J_RANGE = 30.0
+_MODULATING_WINDOW = 0.3
+
+
+def _luz(x, a):
+    """Vectorised dead zone luz(x, a) (fmu_src/README.md, Equations)."""
+    return np.sign(x) * np.maximum(np.abs(x) - a, 0.0)
+
+
+# --- stage 1: equation error -----------------------------------------------------
+
+def equation_error_guess(t, M, alpha, fixed):
+    """First guess of every free variable, without simulating.
+
+    The equation of motion ``J*a'' + mu*a' + k*luz(a, alpha_0) +
+    M_TK0*sgn(a') = M_w`` is filtered with one modulating function (see
+    :func:`_modulating_kernels`): exact for the linear terms, the noise
+    averaged away, no derivative of the record taken. For each alpha_0 of a
+    scan up to max|a| it is then linear least squares in J, mu, k, M_TK0; the
+    best alpha_0 is kept. sgn(a') and luz(a) come from a cubic Savitzky-Golay
+    smoothing over 0.15 s. The stuck intervals are not masked out: telling
+    them from slow slipping needs a velocity threshold, and on noisy records
+    every threshold tried misclassified half the samples and ruined J, while
+    unmasked sticking only errs by the friction moment (at most M_TS0) where
+    a' = a'' = 0. delta comes from the median net moment ``|M_w - k*luz(a,
+    alpha_0)|`` where |a'| is within three noise deviations of 0. Values are
+    clipped to the physical domain.
+
+    Parameters
+    ----------
+    t, M, alpha : numpy.ndarray
+        The record: s, N.m, rad.
+    fixed : dict
+        Fixed values by name (parameters or initial state).
+
+    Returns
+    -------
+    dict
+        A value for every name of ``_VARIABLES``.
+    """
+    dt = float(np.median(np.diff(t)))
+    detect = _smoother(_DETECT_WINDOW / dt, alpha.size)
+    a, v = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(2))
+    v_noise = noise_sigma(alpha) * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
+    kernels = _modulating_kernels(min(_MODULATING_WINDOW / dt, alpha.size / 2), dt)
+
+    def smooth(x, kernel=0):
+        return np.convolve(x, kernels[kernel], mode="valid")
+
+    a_dot, a_ddot, moment, friction = smooth(alpha, 1), smooth(alpha, 2), smooth(M), smooth(np.sign(v))
+    scan = [fixed["alpha_0"]] if "alpha_0" in fixed else np.linspace(0.0, float(np.max(np.abs(a))), 41)
+    best = None
+    for alpha_0 in scan:
+        columns = {"J": a_ddot, "mu": a_dot, "k": smooth(_luz(a, alpha_0)), "M_TK0": friction}
+        values, cost = _linear_fit(columns, moment, fixed)
+        if best is None or cost < best[1]:
+            best = ({**values, "alpha_0": float(alpha_0)}, cost)
+    guess = best[0]
+    for name in ("mu", "k", "M_TK0"):
+        guess[name] = max(guess[name], 0.0)
+    # No natural frequency above a tenth of the Nyquist one: the record cannot show it, and the
+    # exact solver's cost grows with it (a single-frequency record leaves J free to go to 0).
+    guess["J"] = max(guess["J"], guess["k"] * (10.0 * dt / math.pi) ** 2, 1e-12)
+    stuck = np.abs(v) <= 3.0 * v_noise
+    net = np.abs(M - guess["k"] * _luz(a, guess["alpha_0"]))[stuck]
+    held = float(np.percentile(net, 50)) if net.size else 0.0
+    guess["delta"] = max(held - guess["M_TK0"], 0.1 * guess["M_TK0"])
+    guess.update(alpha_start=float(a[0]), alpha_dot_start=float(v[0]))
+    guess.update(_variables_of(fixed))
+    return guess
+
+
+def _smoother(samples, size):
+    """(window, order) of a cubic Savitzky-Golay filter about ``samples`` long, odd, at most ``size``."""
+    window = min(max(7, 2 * round(samples / 2) + 1), size - (1 - size % 2))
+    return window, min(3, window - 1)
+
+
+def _modulating_kernels(samples, dt):
+    """phi, phi', phi'' (times dt) of phi(tau) = sin^4(pi*tau/T), T about ``samples`` steps.
+
+    phi and its first two derivatives vanish at both ends, so filtering an
+    equation with phi turns a' into the convolution with phi' and a'' into
+    that with phi'' (integration by parts, no boundary terms): no
+    derivative of the noisy record is ever taken.
+    """
+    n = max(int(samples), 8)
+    w = math.pi / (n * dt)
+    x = w * dt * np.arange(n + 1)
+    sin, cos = np.sin(x), np.cos(x)
+    phi = sin ** 4
+    phi_1 = 4.0 * w * sin ** 3 * cos
+    phi_2 = 4.0 * w * w * (3.0 * sin ** 2 * cos ** 2 - sin ** 4)
+    return [k * dt for k in (phi, phi_1, phi_2)]
+
+
+def noise_sigma(alpha):
+    """Standard deviation (rad) of white noise on a smooth record, from its third differences.
+
+    The third difference of white noise of deviation sigma has deviation
+    ``sqrt(20)*sigma``, while a finely sampled signal adds only about
+    ``a'''*dt^3``; the median absolute deviation makes it robust to the
+    jumps in a'' at stick-slip events.
+    """
+    d3 = np.diff(alpha, 3)
+    return float(1.4826 * np.median(np.abs(d3 - np.median(d3)))) / math.sqrt(20.0)
+
+
+def _linear_fit(columns, rhs, fixed):
+    """Least squares of ``sum(value*column) = rhs``, fixed values moved to the right.
+
+    Returns the values and the sum of squared equation errors.
+    """
+    rhs = rhs.copy()
+    free = []
+    for name, column in columns.items():
+        if name in fixed:
+            rhs -= fixed[name] * column
+        else:
+            free.append(name)
+    values = {name: fixed[name] for name in columns if name in fixed}
+    if free:
+        A = np.column_stack([columns[name] for name in free])
+        solution = np.linalg.lstsq(A, rhs, rcond=None)[0]
+        values.update(zip(free, solution.tolist()))
+        rhs = rhs - A @ solution
+    return values, float(rhs @ rhs)
+
+
+def _variables_of(params):
+    """Optimizer variables (delta instead of M_TS0) from parameter values, where defined."""
+    out = {name: value for name, value in params.items() if name != "M_TS0"}
+    if "M_TS0" in params and "M_TK0" in params:
+        out["delta"] = params["M_TS0"] - params["M_TK0"]
+    return out
+
+
+def _scales(guess, M, alpha):
+    """A typical magnitude of each variable: the guess, or a floor where it may be ~0.
+
+    Used for the finite-difference steps, the global box and the influence test.
+    """
+    a_max, m_max = float(np.max(np.abs(alpha))), float(np.max(np.abs(M)))
+    J, k = abs(guess["J"]), abs(guess["k"])
+    floors = {"J": J, "k": max(k, 0.01 * m_max / max(a_max, 1e-12)), "mu": 0.05 * math.sqrt(J * k),
+              "alpha_0": 0.1 * a_max, "M_TK0": 0.05 * m_max, "delta": 0.05 * m_max, "alpha_start": 0.1 * a_max,
+              "alpha_dot_start": 0.1 * a_max * math.sqrt(k / J)}
+    return {name: max(abs(guess[name]), floor, 1e-12) for name, floor in floors.items()}
+
+
+# --- the output-error problem ----------------------------------------------------
+
+class _Problem:
+    """Simulated angle and output error as functions of the free variables.
+
+    Parameters
+    ----------
+    t, M, alpha : numpy.ndarray
+        The record (or the part of it being fitted): s, N.m, rad.
+    base : dict
+        A value for every name of ``_VARIABLES``: used for those not free.
+    free : sequence of str
+        The variables of the vector ``x``, in order.
+    M_TS0 : float or None
+        A fixed M_TS0 (N.m); None when it is ``M_TK0 + delta``.
+    """
+
+    def __init__(self, t, M, alpha, base, free, M_TS0=None):
+        self.t, self.M, self.alpha = t, M, alpha
+        self.base, self.free, self.M_TS0 = dict(base), tuple(free), M_TS0
+
+    def values(self, x):
+        """All variables, ``x`` placed in the free ones."""
+        return {**self.base, **dict(zip(self.free, np.asarray(x, dtype=float).tolist()))}
+
+    def parameters(self, x):
+        """The six model parameters (N.m for the moments) at ``x``."""
+        v = self.values(x)
+        params = {name: v[name] for name in PARAMETER_NAMES[:5]}
+        params["M_TS0"] = self.M_TS0 if self.M_TS0 is not None else v["M_TK0"] + v["delta"]
+        return params
+
+    def angle(self, x):
+        """Simulated alpha (rad) at the record times."""
+        v = self.values(x)
+        return simulate_record(self.parameters(x), self.t, self.M, v["alpha_start"], v["alpha_dot_start"])
+
+    def cost(self, x):
+        """Sum of squared output errors, rad^2 (huge where the model cannot be stepped)."""
+
+        try:
+            error = self.angle(x) - self.alpha
+        except StepError:  # Zeno-like chatter of an absurd candidate: rank it last
+            return 1e100
+        return float(error @ error)
+
+
+_WORKER_PROBLEM = None
+
+
+def _init_worker(problem):
+    global _WORKER_PROBLEM
+    _WORKER_PROBLEM = problem
+
+
+def _worker_cost(x):
+    return _WORKER_PROBLEM.cost(x)
+
+
+def _worker_angle(x):
+    return _WORKER_PROBLEM.angle(x)
+
+
+@contextlib.contextmanager
+def _pool(problem, workers):
+    """A process pool holding ``problem`` (None for ``workers <= 1``: evaluate here)."""
+    if workers <= 1:
+        yield None
+        return
+    with multiprocessing.Pool(workers, _init_worker, (problem,)) as pool:
+        yield pool
+
+
+# --- stage 2: global -------------------------------------------------------------
+
+def _global_stage(problem, scales, iterations, popsize, seed, workers):
+    """Differential evolution of the window's output error; returns (best x, evaluations)."""
+    x0 = np.array([problem.base[name] for name in problem.free])
+    box = [(x / 3.0, 3.0 * x) if name in ("J", "k") else (0.0, 3.0 * scales[name])
+           for name, x in zip(problem.free, x0)]
+    x0 = np.clip(x0, [lo for lo, _ in box], [hi for _, hi in box])
+    with _pool(problem, workers) as pool:
+        result = optimize.differential_evolution(
+            problem.cost if pool is None else _worker_cost, box, maxiter=iterations, popsize=popsize,
+            tol=1e-6, polish=False, init="latinhypercube", x0=x0, seed=np.random.default_rng(seed),
+            updating="deferred", workers=1 if pool is None else pool.map)
+    return result.x, int(result.nfev)
+
+
+# --- stage 3: local --------------------------------------------------------------
+
+def _local_stage(problem, scales, max_evaluations, workers, tolerance=1e-10):
+    """Bounded least squares of the record's output error (``tolerance``: scipy's ftol, xtol, gtol); scipy's result."""
+    free = problem.free
+    x0 = np.array([problem.base[name] for name in free])
+    # J within a factor _J_RANGE of the guess: where the record does not pin J down (one forcing
+    # frequency), J -> 0 would raise the natural rate, and the solver's cost, without bound.
+    lower = np.array([scales["J"] / _J_RANGE if name == "J" else -np.inf if name in STATE_NAMES else 0.0
+                      for name in free])
+    upper = np.array([scales["J"] * _J_RANGE if name == "J" else np.inf for name in free])
+    x0 = np.maximum(x0, lower + 1e-9 * np.array([scales[name] for name in free]))
+    typical = np.array([scales[name] for name in free])
+    last = {}
+
+    def residual(x):
+        last["x"], last["angle"] = x.copy(), problem.angle(x)
+        return last["angle"] - problem.alpha
+
+    with _pool(problem, workers) as pool:
+        def jacobian(x):
+            f0 = last["angle"] if np.array_equal(last.get("x"), x) else problem.angle(x)
+            steps = _FD_STEP * np.maximum(np.abs(x), typical)
+            points = [x + h * e for h, e in zip(steps, np.eye(x.size))]
+            angles = map(problem.angle, points) if pool is None else pool.map(_worker_angle, points)
+            return np.column_stack([(a - f0) / h for a, h in zip(angles, steps)])
+
+        return optimize.least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method="trf",
+                                      x_scale="jac", ftol=tolerance, xtol=tolerance, gtol=tolerance,
+                                      max_nfev=max_evaluations)
+
+
+# --- uncertainty -----------------------------------------------------------------
+
+def _uncertainty(problem, x, G, residual, scales):
+    """Covariance of the estimates from the Jacobian ``G`` (rad per unit of x) and the residual.
+
+    Returns
+    -------
+    names : list of str
+        The estimated quantities (parameters, then initial state).
+    cov : numpy.ndarray
+        Their covariance; rows of quantities without influence are NaN.
+    influential : numpy.ndarray of bool
+        Whether each quantity changes the simulated angle measurably.
+    s : float
+        Residual standard deviation (rad), ``sqrt(SSR / (N - p))``.
+    """
+    n, p = G.shape
+    s = math.sqrt(float(residual @ residual) / max(n - p, 1))
+    magnitude = np.maximum(np.abs(x), [scales[name] for name in problem.free])
+    influence = np.linalg.norm(G, axis=0) * magnitude / math.sqrt(n)
+    active = influence > NO_INFLUENCE * max(s, 1e-15)
+    cov_x = np.zeros((p, p))
+    if np.any(active):
+        norms = np.linalg.norm(G[:, active], axis=0)
+        scaled = G[:, active] / norms
+        cov_x[np.ix_(active, active)] = s * s * np.linalg.pinv(scaled.T @ scaled) / np.outer(norms, norms)
+    names = [name for name in (*PARAMETER_NAMES, *STATE_NAMES) if name in problem.free]  # report order
+    order = [problem.free.index(name) for name in names]
+    influential = active[order]
+    cov = cov_x[np.ix_(order, order)]
+    cov[~influential, :] = cov[:, ~influential] = np.nan
+    return names, cov, influential, s
+
+
+def _scan_delta(problem, scale, workers):
+    """Best delta = M_TS0 - M_TK0 (N.m) by a 1-D search, the other variables held; and the runs it took.
+
+    With the input held over each sample step, a breakaway can only happen
+    at a step boundary: the output error is a staircase in delta, whose
+    finite-difference slope is 0 or huge, so least squares cannot move it.
+    The search evaluates a grid over ``[0, max(3*scale, 2*delta)]``, then a
+    finer one between the best point's neighbours, and returns the middle of
+    the lowest plateau.
+    """
+    with _pool(problem, workers) as pool:
+        def costs(grid):
+            points = [np.array([d]) for d in grid]
+            return np.array(list(map(problem.cost, points) if pool is None else pool.map(_worker_cost, points)))
+
+        grid = np.linspace(0.0, max(3.0 * scale, 2.0 * problem.base["delta"]), 25)
+        best = int(np.argmin(costs(grid)))
+        fine = np.linspace(grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)], 17)
+        cost = costs(fine)
+    plateau = np.flatnonzero(cost == cost.min())
+    return float(0.5 * (fine[plateau[0]] + fine[plateau[-1]])), grid.size + fine.size
+
+
+# Steps out from the optimum of the delta profile, in units of 0.15 scale: fine near it, then growing.
+_PROFILE_OFFSETS = (1, 2, 3, 4, 6, 8, 12, 16, 24)
+# A profile point needs its sum of squares to about 0.1 sigma^2 in 1e4 sigma^2, not the last digit.
+_PROFILE_EVALUATIONS, _PROFILE_TOLERANCE = 15, 1e-6
+
+
+def _ssr(fit):
+    return float(fit.fun @ fit.fun)
+
+
+def _limit(ssr, samples, parameters):
+    """Sum of squares bounding the 95 % likelihood-ratio region of one parameter: ssr*(1 + F(1, N-p)/(N-p))."""
+    dof = max(samples - parameters, 1)
+    return ssr * (1.0 + float(stats.f.ppf(0.95, 1, dof)) / dof)
+
+
+def _profile_delta(problem, fit, scales, workers):
+    """Profile of the output error over delta = M_TS0 - M_TK0: the other variables refitted at each delta.
+
+    From the optimum ``(problem, fit)`` (delta held in ``problem.base``)
+    steps out on both sides, each fit starting from its neighbour's, until
+    the sum of squares leaves the 95 % region or delta reaches 0. The valley
+    the others follow as delta moves (mu and M_TK0 make up for a changed
+    breakaway) is what a linearisation across the staircase misses.
+
+    Returns
+    -------
+    list of (problem, fit)
+        Sorted by delta, the optimum included.
+    """
+    limit = _limit(_ssr(fit), problem.alpha.size, fit.x.size + 1)
+    centre, step = problem.base["delta"], 0.15 * scales["delta"]
+    points = [(problem, fit)]
+    for direction in (-1.0, 1.0):
+        previous = (problem, fit)
+        for offset in _PROFILE_OFFSETS:
+            delta = max(centre + direction * step * offset, 0.0)
+            start = {**previous[0].values(previous[1].x), "delta": delta}
+            here = _Problem(problem.t, problem.M, problem.alpha, start, problem.free, problem.M_TS0)
+            previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, workers, _PROFILE_TOLERANCE))
+            points.append(previous)
+            if _ssr(previous[1]) > limit or delta == 0.0:
+                break
+    return sorted(points, key=lambda point: point[0].base["delta"])
+
+
+def _intervals(points, limit, s, scales, influential):
+    """95 % intervals by name: None for a quantity without influence (or unbounded M_TS0).
+
+    Each point of the profile whose sum of squares S is below ``limit``
+    contributes its linearised interval, estimate +- sqrt((limit - S)/s^2)
+    standard errors (t_0.975 of them at the optimum), and the intervals are
+    united. M_TS0 = M_TK0 + delta gets M_TK0's standard error at each point,
+    and its ends are carried to where S crosses ``limit`` between the last
+    point inside and the first outside (linear in S).
+    """
+    ci = {}
+    for problem, fit in points:
+        ssr = _ssr(fit)
+        if ssr > limit:
+            continue
+        names, cov, _, _ = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
+        values = {**problem.parameters(fit.x), **problem.values(fit.x)}
+        errors = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
+        if len(points) > 1:
+            errors["M_TS0"] = errors["M_TK0"] if "M_TK0" in influential else 0.0
+        width = math.sqrt((limit - ssr) / (s * s))
+        for name, error in errors.items():
+            if name in influential or name == "M_TS0":
+                low, high = ci.get(name, (math.inf, -math.inf))
+                ci[name] = [min(low, values[name] - width * error), max(high, values[name] + width * error)]
+    if len(points) > 1:
+        ci["M_TS0"] = _profile_ends(points, limit, ci["M_TS0"])
+    return ci
+
+
+def _profile_ends(points, limit, interval):
+    """``interval`` of M_TS0 (N.m) widened to where the profile crosses ``limit``; None if it never does above."""
+    ssr = [_ssr(fit) for _, fit in points]
+    M_TS0 = [problem.parameters(fit.x)["M_TS0"] for problem, fit in points]
+    inside = [i for i, value in enumerate(ssr) if value <= limit]
+    first, last = inside[0], inside[-1]
+    if last == len(points) - 1:  # the walk up never left the region
+        return None
+
+    def crossing(i, j):  # i inside, j outside
+        return M_TS0[i] + (limit - ssr[i]) / (ssr[j] - ssr[i]) * (M_TS0[j] - M_TS0[i])
+
+    low = crossing(first, first - 1) if first > 0 else points[0][0].parameters(points[0][1].x)["M_TK0"]
+    return [min(interval[0], low), max(interval[1], crossing(last, last + 1))]
+
+
+def _lag1(r):
+    """Lag-1 autocorrelation of the residual (about 0 +- 1/sqrt(N) if white)."""
+    r = r - r.mean()
+    denominator = float(r @ r)
+    return float(r[1:] @ r[:-1]) / denominator if denominator > 0.0 else 0.0
+
+
+def _dominant_frequency_share(t, M):
+    """Share of the input's power (its mean removed) within 3 bins of its strongest line, and that line (rad/s)."""
+    m = M - M.mean()
+    power = np.abs(np.fft.rfft(m * np.hanning(m.size))) ** 2
+    total = float(power.sum())
+    if total == 0.0:
+        return 0.0, 0.0
+    peak = int(np.argmax(power))
+    share = float(power[max(peak - 3, 0):peak + 4].sum()) / total
+    return share, 2.0 * math.pi * peak / (m.size * float(np.median(np.diff(t))))
+
+
+# --- warnings --------------------------------------------------------------------
+
+def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
+    """Plain-language warnings where the record does not determine a parameter.
+
+    ``names``, ``ci`` and ``matrix`` are those of the estimated quantities,
+    ``values`` all parameter and state values, ``fitted`` the simulated angle
+    (rad) and ``residual`` its difference from the record.
+    """
+    out = []
+    a_max = float(np.max(np.abs(fitted)))
+    for name, ok in zip(names, influential):
+        if not ok:
+            hint = ""
+            if name in ("k", "alpha_0") and a_max <= values["alpha_0"]:
+                hint = f" (|alpha| <= {a_max:.3g} rad never leaves the freeplay)"
+            out.append(f"{name} has no influence on the angle in this record{hint}: not identifiable, "
+                       f"fix it with --fix {name}=VALUE")
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            r = matrix[i][j]
+            if r is not None and abs(r) > CORRELATION_LIMIT:
+                out.append(f"{a} and {names[j]} are correlated (r = {r:+.4f}): the record does not "
+                           f"separate them")
+    for name in (n for n in names if n in PARAMETER_NAMES):  # a start state near 0 is no warning
+        interval, value = ci.get(name), values[name]
+        if interval is not None and interval[1] - interval[0] > abs(value):
+            out.append(f"{name}: the 95 % interval [{interval[0]:.4g}, {interval[1]:.4g}] is wider "
+                       f"than the estimate {value:.4g}: poorly determined")
+    if not np.any(M):
+        out.append("the input is zero (free vibration): only ratios to J are determined, fix one "
+                   "parameter (e.g. --fix J=VALUE)")
+    else:
+        share, line = _dominant_frequency_share(t, M)
+        if share > 0.95 and {"J", "k"} <= set(names):
+            out.append(f"the input has a single frequency ({line:.3g} rad/s, {100 * share:.0f} % of its "
+                       f"power): J and k are separated only by transients and harmonics")
+    rho = _lag1(residual)
+    if abs(rho) > max(0.1, 4.0 / math.sqrt(residual.size)):
+        out.append(f"the residual is not white (lag-1 autocorrelation {rho:.2f}): the model misses part "
+                   f"of the record, or the noise is coloured; the intervals are then too narrow")
+    return out
+
+
+# --- the whole identification ----------------------------------------------------
+
+def _check_fixed(fixed):
+    """Fixed values by FMU name; ValueError for a name identify does not estimate."""
+    unknown = sorted(set(fixed) - set(PARAMETER_NAMES) - set(STATE_NAMES))
+    if unknown:
+        raise ValueError(f"cannot fix {', '.join(unknown)}: identify estimates "
+                         f"{', '.join(PARAMETER_NAMES + STATE_NAMES)}")
+    return {name: float(value) for name, value in fixed.items()}
+
+
+def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsize=6, global_window=2.0,
+             local_evaluations=100, workers=1):
+    """Estimate the model's parameters from a record of moment and angle.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, strictly increasing.
+    M : array_like
+        Moment M_w applied to the wheel, N.m (held over each sample step).
+    alpha : array_like
+        Measured angle, rad.
+    fixed : dict, optional
+        Known values by FMU name (J, mu, k, alpha_0, M_TK0, M_TS0,
+        alpha_start, alpha_dot_start); these are not estimated. The initial
+        state is estimated unless fixed.
+    seed : int
+        Seed of the global stage's numpy Generator.
+    global_iterations, global_popsize : int
+        Differential-evolution generations (0: no global stage) and
+        population per free parameter.
+    global_window : float
+        Length (s) of the record's beginning the global stage fits.
+    local_evaluations : int
+        Most simulations of the whole record the local stage's steps may take
+        (Jacobians not counted).
+    workers : int
+        Processes for the global stage and the Jacobian columns.
+
+    Returns
+    -------
+    dict
+        JSON-able: ``estimates`` {name: value} (the six parameters, fixed
+        ones included), ``ci95`` {name: [low, high] or None (fixed, or no
+        influence)}, ``initial_state`` {``estimates``, ``ci95``},
+        ``correlation`` {``names``, ``matrix`` (None where undefined; M_TS0,
+        profiled, has none)}, ``residual_rms`` (rad), ``residual`` {``rms``,
+        ``mean``, ``std``, ``lag1_autocorrelation``, ``samples``},
+        ``profile`` {``M_TS0``, ``chi2`` (sum of squares above the best, in
+        s^2)} or None when M_TS0 is fixed, ``fixed``, ``warnings`` (list of
+        str), ``method`` and ``stages`` (the guesses, evaluations and seconds
+        of each stage).
+    """
+    t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
+    fixed = _check_fixed(fixed or {})
+    started = time.perf_counter()
+    guess = equation_error_guess(t, M, alpha, fixed)
+    scales = _scales(guess, M, alpha)
+    M_TS0 = fixed.get("M_TS0")
+    free = [name for name in _VARIABLES
+            if (name == "delta" and "M_TS0" not in fixed) or (name != "delta" and name not in fixed)]
+    smooth = [name for name in free if name != "delta"]  # delta is searched on its own: _scan_delta
+    if not smooth:
+        raise ValueError("every parameter but M_TS0 and the initial state are fixed: free at least one of "
+                         f"{', '.join(PARAMETER_NAMES[:5] + STATE_NAMES)}")
+    stages = {"guess": _Problem(t, M, alpha, guess, (), M_TS0).parameters(())}
+    base = guess
+    model_free = [name for name in free if name not in STATE_NAMES]
+    if global_iterations > 0 and model_free:
+        clock = time.perf_counter()
+        n = int(np.searchsorted(t, t[0] + global_window, side="right"))
+        window = _Problem(t[:n], M[:n], alpha[:n], guess, model_free, M_TS0)
+        x, evaluations = _global_stage(window, scales, global_iterations, global_popsize, seed, workers)
+        base = window.values(x)
+        stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
+                            "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
+    clock = time.perf_counter()
+    fits, scanned = [], 0
+    for n in _horizons(t, global_window):
+        problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+        base = problem.values(fits[-1].x)
+    if "delta" in free:  # then once more on the whole record, from the best delta
+        base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], workers)
+        problem = _Problem(t, M, alpha, base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+    main = fits[-1]
+    stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
+                       "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}
+    profile = []
+    if "delta" in free:
+        clock = time.perf_counter()
+        profile = _profile_delta(problem, main, scales, workers)
+        stages["profile"] = {"points": len(profile), "evaluations": sum(f.nfev for _, f in profile) - main.nfev,
+                             "seconds": time.perf_counter() - clock}
+    report = _report(profile or [(problem, main)], scales, t, M, alpha, fixed)
+    if main.status == 0:
+        report["warnings"].insert(0, f"the local stage stopped after {main.nfev} evaluations before "
+                                     f"converging: raise local_evaluations")
+    report["stages"] = {**stages, "seconds": time.perf_counter() - started}
+    return report
+
+
+def _horizons(t, first):
+    """Sample counts of the growing fits: the first ``2*first`` seconds, doubling, then all.
+
+    A long record fitted at once from a guess made on its beginning falls
+    into local minima (a small error in the natural frequency is a large
+    phase error late in the record); each longer fit starts from the last.
+    """
+    counts, span = [], 2.0 * first
+    while span < t[-1] - t[0]:
+        counts.append(int(np.searchsorted(t, t[0] + span, side="right")))
+        span *= 2.0
+    return [*counts, t.size]
+
+
+def _report(points, scales, t, M, alpha, fixed):
+    """The JSON-able result (see :func:`identify`) of the fits ``points``: one (problem, fit), or the delta profile."""
+    problem, fit = min(points, key=lambda point: _ssr(point[1]))
+    names, cov, influential, s = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
+    values = {**problem.parameters(fit.x), **{n: problem.values(fit.x)[n] for n in STATE_NAMES}}
+    sd = np.sqrt(np.diag(cov))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    matrix = [[None if not np.isfinite(r) else float(r) for r in row] for row in corr.tolist()]
+    profiled = len(points) > 1
+    limit = _limit(_ssr(fit), alpha.size, fit.x.size + profiled)
+    ci = _intervals(points, limit, s, scales, {n for n, ok in zip(names, influential) if ok})
+    if profiled:  # M_TS0 is not in the Jacobian: its correlations are undefined
+        names, influential = [*names, "M_TS0"], [*influential, ci["M_TS0"] is not None]
+        matrix = [[*row, None] for row in matrix] + [[None] * len(names)]
+    residual = fit.fun
+    rms = float(np.sqrt(np.mean(residual ** 2)))
+    report = {
+        "estimates": {name: values[name] for name in PARAMETER_NAMES},
+        "ci95": {name: ci.get(name) for name in PARAMETER_NAMES},
+        "initial_state": {"estimates": {name: values[name] for name in STATE_NAMES},
+                          "ci95": {name: ci.get(name) for name in STATE_NAMES}},
+        "correlation": {"names": names, "matrix": matrix},
+        "residual_rms": rms,
+        "residual": {"rms": rms, "mean": float(residual.mean()), "std": s,
+                     "lag1_autocorrelation": _lag1(residual), "samples": int(alpha.size)},
+        "fixed": dict(fixed),
+        "profile": None if not profiled else {
+            "M_TS0": [point[0].parameters(point[1].x)["M_TS0"] for point in points],
+            "chi2": [(_ssr(point[1]) - _ssr(fit)) / (s * s) for point in points]},
+        "method": {"simulator": "phaseplane.model.Pendulum (exact solver, in process)",
+                   "ci95": "linearised (s^2 (G^T G)^-1, Student t) at each point of the profile over "
+                           "M_TS0 - M_TK0 inside its 95 % likelihood-ratio region, united",
+                   "initial_state": "fixed" if set(STATE_NAMES) <= set(fixed) else "estimated"},
+        "warnings": _warnings(names, values, ci, matrix, influential, alpha + residual, t, M, residual),
+    }
+    return report
+
+
+def fitted_angle(report, t, M):
+    """The fitted model's angle (rad) at the record times, from a report of :func:`identify`."""
+    state = report["initial_state"]["estimates"]
+    return simulate_record(report["estimates"], t, M, state["alpha_start"], state["alpha_dot_start"])

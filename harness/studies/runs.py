@@ -1,0 +1,189 @@
+"""One forced run of a study: its definition, its key, and its readings on a cached FMU instance.
+
+A :class:`Run` holds everything that defines one simulation of a sweep,
+frequency response or identification study; its key, a hash of that and of
+the FMU's GUID, names its result. :func:`run_task` is the unit of work a Dask
+worker (or this process, serially) executes on the process's cached FMU
+instance (:mod:`~phaseplane.studies.runners`).
+"""
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import math
+import sys
+
+import numpy as np
+import pyarrow as pa
+from fmpy import read_model_description
+
+from .. import parameters as names
+from ..analysis.readings import analyze
+from ..fmi.driver import FmuError
+from ..model.parameters import ParameterError, check_parameters
+from ..noise import add_noise, noise_sigma
+from .runners import cached_runner, close_runners, discard_runner
+from .settings import N_HARMONICS, RunSettings, require
+
+# The scalar readings of one run and their Arrow types, in column order.
+READINGS = {
+    "amplitude": pa.float64(),        # first harmonic of alpha, rad
+    "phase": pa.float64(),            # its lag behind M_w, rad
+    "loop_area": pa.float64(),        # closed integral of M_w d(alpha) per cycle, J
+    "map_classification": pa.string(),
+    "map_period": pa.int64(),         # null when not periodic
+    "thd": pa.float64(),
+    "max_abs_alpha": pa.float64(),    # rad, over the steady periods
+    "stick_fraction": pa.float64(),   # of the steady time, from the FMU's stuck output
+    "error": pa.string(),             # empty, or the FMU's message when the run failed
+}
+NUMERIC_READINGS = [name for name, type_ in READINGS.items() if pa.types.is_integer(type_)
+                    or pa.types.is_floating(type_)]
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One simulation of a sweep: everything that defines it, and its key.
+
+    Attributes
+    ----------
+    labels : dict
+        The swept values by the names the specification used.
+    parameters : dict
+        Complete FMU start values (defaults filled in).
+    noise : dict
+        ``{"np": power}`` (rad^2/Hz) or ``{"sigma": sigma}`` (rad), or empty.
+    settings : RunSettings
+    key : str
+        Hash of parameters, noise, settings and the FMU's GUID.
+    """
+
+    labels: dict
+    parameters: dict
+    noise: dict
+    settings: RunSettings
+    key: str
+
+
+def make_run(values, settings, guid, labels=None):
+    """The :class:`Run` of ``values`` (FMU, Table 1 or noise names), checked.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or a value the model does not allow.
+    """
+    fmu_values, noise = names.resolve(values)
+    noise = {name: float(value) for name, value in noise.items()}
+    try:
+        full = check_parameters(fmu_values)
+    except ParameterError as e:
+        raise ValueError(str(e)) from None
+    require(full["omega"] > 0, "omega (Omega)", "> 0 rad/s for a forced run", full["omega"])
+    identity = {"parameters": full, "noise": noise, "settings": dataclasses.asdict(settings), "fmu": guid}
+    key = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:20]
+    return Run(dict(labels or {}), full, noise, settings, key)
+
+
+def fmu_guid(fmu_path):
+    """The GUID of the FMU's model description (part of every run key)."""
+    return read_model_description(str(fmu_path)).guid
+
+
+def run_readings(runner, run):
+    """Simulate ``run`` on ``runner`` and return its readings (keys of READINGS).
+
+    A run the FMU refuses (FmuError) gives NaN readings and its message in
+    ``error``, so one bad corner of a sweep does not stop the others.
+    """
+    s = run.settings
+    omega = run.parameters["omega"]
+    n_transient, period, step = s.timing(omega)
+    try:
+        record = runner.run(run.parameters, t_stop=(n_transient + s.periods) * period, step_size=step,
+                            outputs=("alpha", "M_w", "stuck"))
+    except FmuError as e:
+        return dict(_failed(), error=str(e))
+    sigma = noise_sigma(run.noise, step)
+    alpha = add_noise(record["alpha"], sigma, seed=[s.seed, int(run.key, 16)]) if sigma else record["alpha"]
+    t_transient = n_transient * period
+    reading = analyze(record["time"], record["M_w"], alpha, omega, t_transient=t_transient,
+                      noise_sigma=sigma, n_harmonics=N_HARMONICS, max_period=s.max_period)
+    # The steady samples, the endpoint of the last period left out so that
+    # each instant of the cycle counts once.
+    steady = slice(n_transient * s.steps_per_period, -1)
+    return {
+        "amplitude": reading["first_harmonic"]["amplitude"],
+        "phase": float(reading["first_harmonic"]["phase"]),
+        "loop_area": reading["loop_area"],
+        "map_classification": reading["poincare"]["classification"],
+        "map_period": reading["poincare"]["period"],
+        "thd": reading["thd"],
+        "max_abs_alpha": float(np.max(np.abs(alpha[steady]))),
+        "stick_fraction": float(np.mean(record["stuck"][steady])),
+        "error": "",
+    }
+
+
+def _failed():
+    return {name: (None if type_ == pa.string() or pa.types.is_integer(type_) else math.nan)
+            for name, type_ in READINGS.items()}
+
+
+def run_task(run, fmu_path):
+    """Dask task: ``(key, readings)`` of one run on this worker's cached FmuRunner."""
+    readings = run_readings(cached_runner(fmu_path), run)
+    if readings["error"]:
+        # The FMU may not recover from what it refused: the next run gets a new instance.
+        discard_runner(fmu_path)
+    return run.key, readings
+
+
+def execute(tasks, function, client=None, progress=False, **kwargs):
+    """Yield ``function(task, **kwargs)`` for each task, in the order they finish.
+
+    On ``client`` (Dask) the tasks run on its workers; with ``client=None``
+    they run here, one after the other, on this process's cached runners.
+    ``progress`` shows a tqdm bar on stderr.
+    """
+    from tqdm import tqdm
+
+    with tqdm(total=len(tasks), file=sys.stderr, disable=not progress, unit="run", smoothing=0.1) as bar:
+        if client is None:
+            try:
+                for task in tasks:
+                    yield function(task, **kwargs)
+                    bar.update()
+            finally:
+                close_runners()
+            return
+        from distributed import as_completed
+
+        futures = client.map(function, tasks, pure=False, **kwargs)
+        try:
+            # The client's own loop: with two clients in one process (the
+            # benchmark's), as_completed would otherwise wait on the newest one's.
+            for _, result in as_completed(futures, loop=client.loop, with_results=True):
+                yield result
+                bar.update()
+        finally:
+            client.cancel(futures)
+
+
+@contextlib.contextmanager
+def study_client(workers=None, scheduler=None, client=None):
+    """Where a study runs: ``client`` (a ``distributed.Client`` the caller holds), the client of
+    ``scheduler``, of a LocalCluster of ``workers`` processes (default: the CPU count), or None
+    (serially in this process) for ``workers=0``."""
+    if client is not None:
+        yield client
+        return
+    if workers is not None and workers < 0:
+        raise ValueError(f"workers must be >= 0 (0: no Dask, serially in this process), got {workers}")
+    if workers == 0 and not scheduler:
+        yield None
+        return
+    from .cluster import dask_client  # imports distributed: only when Dask is used
+
+    with dask_client(scheduler, workers) as client:
+        yield client

@@ -1,0 +1,178 @@
+import numpy as np
+import pytest
+
+from phaseplane.analysis.poincare import classify_map, distinct_points, poincare_map
+
+OMEGA = 1.0
+T = 2 * np.pi / OMEGA
+
+
+def grid(periods, per_period=200):
+    """Uniform record whose samples include every strobe instant 2 pi n / omega."""
+    return np.linspace(0.0, periods * T, periods * per_period + 1)
+
+
+def test_strobe_instants_and_shape():
+    # x = t reads the strobe instants back exactly (linear interpolation is exact)
+    rng = np.random.default_rng(2)
+    t = np.concatenate([[0.0], np.sort(rng.uniform(0.0, 20.3, 500)), [20.3]])
+    phases = (0.0, 1.0, 2 * np.pi - 0.1)
+    pm = poincare_map(t, t, 2 * t + 1, OMEGA, t_transient=3.0, phases=phases, t0=0.5)
+    # instants 0.5 + 2 pi n + phase in [3, 20.3]: n = 1..3, 1..2, 0..2; common n = 1, 2
+    expected = np.array([[0.5 + 2 * np.pi * n + ph for n in (1, 2)] for ph in phases])
+    assert pm.shape == (3, 2, 2)
+    np.testing.assert_allclose(pm[..., 0], expected, rtol=1e-13)
+    np.testing.assert_allclose(pm[..., 1], 2 * expected + 1, rtol=1e-13)
+
+
+def test_instant_on_the_last_sample_is_kept():
+    t = grid(3)
+    pm = poincare_map(t, t, t, OMEGA)
+    np.testing.assert_allclose(pm[0, :, 0], [0.0, T, 2 * T, 3 * T], rtol=1e-12, atol=1e-12)
+
+
+def test_period_one_map():
+    t = grid(12)
+    phases = (0.0, np.pi / 2)
+    x, y = np.sin(OMEGA * t + 0.3), np.cos(OMEGA * t)
+    pm = poincare_map(t, x, y, OMEGA, t_transient=2 * T, phases=phases)
+    # periods 2..11 have both phases inside [2 T, 12 T]
+    assert pm.shape == (2, 10, 2)
+    for i, ph in enumerate(phases):
+        point = [np.sin(0.3 + ph), np.cos(ph)]
+        np.testing.assert_allclose(pm[i], np.tile(point, (10, 1)), atol=1e-12)
+    result = classify_map(pm[0])
+    assert (result["classification"], result["period"], result["distinct"]) == ("period-1", 1, 1)
+
+
+@pytest.mark.parametrize("p", [2, 3, 5])
+def test_subharmonic_maps(p):
+    # components at omega/p repeat every p forcing periods
+    t = grid(10 * p)
+    x = np.cos(OMEGA * t / p)
+    y = np.sin(OMEGA * t) + 0.5 * np.sin(OMEGA * t / p + 0.7)
+    pm = poincare_map(t, x, y, OMEGA)[0]
+    n = np.arange(pm.shape[0])
+    np.testing.assert_allclose(pm[:, 0], np.cos(2 * np.pi * n / p), atol=1e-12)
+    result = classify_map(pm)
+    assert (result["classification"], result["period"], result["distinct"]) == (f"period-{p}", p, p)
+
+
+def test_period_beyond_max_period_is_not_periodic():
+    pm = np.column_stack([np.cos(2 * np.pi * np.arange(50) / 5), np.zeros(50)])
+    assert classify_map(pm, max_period=4)["classification"] == "not periodic"
+    assert classify_map(pm)["period"] == 5
+
+
+def test_quasi_periodic_map():
+    # irrational frequency ratio: the map points never repeat, they fill a circle
+    t = grid(60)
+    pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
+    np.testing.assert_allclose(np.hypot(pm[:, 0], pm[:, 1]), 1.0, atol=1e-4)
+    result = classify_map(pm)
+    assert result == result | {"classification": "not periodic", "period": None, "spread": None}
+    assert result["distinct"] == 61
+
+
+def noisy_record(sigma, periods, subharmonic=1, seed=11):
+    rng = np.random.default_rng(seed)
+    t = grid(periods, 50)
+    M_w = np.sin(OMEGA * t)
+    alpha = 0.01 * np.sin(OMEGA * t - 0.3) + 0.004 * np.cos(OMEGA * t / subharmonic)
+    return t, M_w, alpha + rng.normal(0.0, sigma, t.size)
+
+
+def test_noisy_period_one_map_is_a_cloud_of_the_noise_spread():
+    sigma = 7.1e-4  # the paper's noise power at Ts = 1 ms (SPEC section 1)
+    t, M_w, alpha = noisy_record(sigma, 500)
+    pm = poincare_map(t, M_w, alpha, OMEGA)[0]
+    assert np.ptp(pm[:, 1]) > 4 * sigma  # a cloud, not a point
+    assert classify_map(pm)["classification"] == "not periodic"  # noise ignored: no period
+    result = classify_map(pm, noise_sigma=(0.0, sigma))
+    assert (result["classification"], result["distinct"]) == ("period-1", 1)
+    assert result["spread"][0] < 1e-12
+    assert result["spread"][1] == pytest.approx(sigma, rel=0.2)
+    assert result["tolerance"][1] == pytest.approx(6 * np.sqrt(2) * sigma)
+
+
+def test_spread_is_the_pooled_deviation_about_the_orbit():
+    # period 1 within the tolerance 6 sqrt(2) * 1: y = 0..3 about its mean 1.5,
+    # sum of squares 5 over N - p = 3 degrees of freedom
+    pts = np.column_stack([np.full(4, 2.0), np.arange(4.0)])
+    result = classify_map(pts, noise_sigma=1.0)
+    assert result["period"] == 1
+    np.testing.assert_allclose(result["spread"], [0.0, np.sqrt(5 / 3)], rtol=1e-14)
+
+
+def test_noisy_period_two_map():
+    sigma = 2e-4
+    t, M_w, alpha = noisy_record(sigma, 400, subharmonic=2)
+    result = classify_map(poincare_map(t, M_w, alpha, OMEGA)[0], noise_sigma=sigma)
+    assert (result["classification"], result["distinct"]) == ("period-2", 2)
+    assert result["spread"][1] == pytest.approx(sigma, rel=0.2)
+
+
+def test_distinct_points_centres_and_counts():
+    centres = np.array([[1.0, 0.5], [-1.0, 0.0], [0.0, -2.0]])
+    offsets = np.array([[0.0, 0.0], [0.01, -0.02], [-0.03, 0.01], [0.02, 0.02]])
+    order = [0, 1, 0, 2, 1, 0, 2, 0, 1, 2, 1, 0]
+    pts = np.array([centres[c] + offsets[i % 4] for i, c in enumerate(order)])
+    got, counts = distinct_points(pts, 0.1)
+    expected = np.array([pts[np.array(order) == c].mean(axis=0) for c in range(3)])
+    np.testing.assert_allclose(got, expected, atol=1e-14)
+    np.testing.assert_array_equal(counts, [5, 4, 3])
+
+
+def test_distinct_points_does_not_depend_on_order():
+    rng = np.random.default_rng(4)
+    pts = np.concatenate([rng.normal(0.0, 0.1, (50, 2)), rng.normal(3.0, 0.1, (30, 2))])
+    a_centres, a_counts = distinct_points(pts, 1.0)
+    b_centres, b_counts = distinct_points(pts[rng.permutation(80)], 1.0)
+    key_a, key_b = np.argsort(a_centres[:, 0]), np.argsort(b_centres[:, 0])
+    np.testing.assert_allclose(a_centres[key_a], b_centres[key_b], atol=1e-12)
+    np.testing.assert_array_equal(a_counts[key_a], [50, 30])
+    np.testing.assert_array_equal(b_counts[key_b], [50, 30])
+
+
+@pytest.mark.parametrize("step, clusters", [(0.9, 1), (1.1, 20)])
+def test_single_linkage_chains(step, clusters):
+    # each point within tol of the next links a chain far longer than tol
+    pts = np.column_stack([step * np.arange(20), np.zeros(20)])
+    assert len(distinct_points(pts, 1.0)[1]) == clusters
+
+
+def test_per_axis_tolerance():
+    pts = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
+    _, counts = distinct_points(pts, (1.0, 0.1))
+    np.testing.assert_array_equal(counts, [2, 1])
+    assert len(distinct_points(pts, 0.0)[1]) == 3
+
+
+def strobe(omega=OMEGA, **kwargs):
+    """poincare_map of a two-period record of x = y = t."""
+    t = grid(2)
+    return poincare_map(t, t, t, omega, **kwargs)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: strobe(t_transient=1.5 * T, phases=(0.0, 3.0)), "no forcing period"),
+        (lambda: poincare_map(grid(2), grid(2)[:-1], grid(2), OMEGA), "x has 400 samples"),
+        (lambda: strobe(omega=-1.0), "omega must be positive"),
+        (lambda: strobe(phases=(np.nan,)), "phases contains non-finite"),
+        (lambda: strobe(t0=np.inf), "t0 must be a finite scalar"),
+        (lambda: distinct_points(np.zeros((4, 3)), 1.0), "shape \\(N, 2\\)"),
+        (lambda: distinct_points([[0.0, np.nan]], 1.0), "non-finite"),
+        (lambda: distinct_points(np.zeros((4, 2)), -1.0), "tol must be"),
+        (lambda: distinct_points(np.zeros((4, 2)), (1.0, 2.0, 3.0)), "tol must be"),
+        (lambda: classify_map(np.zeros((1, 2))), "at least 2 points"),
+        (lambda: classify_map(np.zeros((4, 2)), noise_sigma=-1.0), "noise_sigma must be"),
+        (lambda: classify_map(np.zeros((4, 2)), max_period=0), "max_period must be"),
+        (lambda: classify_map(np.zeros((4, 2)), rtol=-1e-6), "rtol must be >= 0"),
+        (lambda: classify_map(np.zeros((4, 2)), atol=np.nan), "atol must be"),
+    ],
+)
+def test_errors(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
