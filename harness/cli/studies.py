@@ -46,6 +46,13 @@ def _run_settings(args):
     return RunSettings(t_transient=args.t_transient, periods=args.periods, steps_per_period=args.steps_per_period)
 
 
+def _out_dir(args):
+    """``--out``, created if missing."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def _where(args):
     """Keyword arguments fmu, workers, scheduler, progress of the study functions."""
     return {"fmu": args.fmu, "workers": args.workers, "scheduler": args.scheduler, "progress": not args.no_progress}
@@ -125,9 +132,7 @@ def _freqresp(args):
     values = model_values(args)
     table = frequency_response(omegas, args.amplitudes, settings=_run_settings(args), **_where(args), **values)
     parameters = {name: value for name, value in model_parameters(values)[0].items() if name not in ("M_w0", "omega")}
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"freqresp.{ext}" for ext in ("csv", "json", "png")]
+    paths = [_out_dir(args) / f"freqresp.{ext}" for ext in ("csv", "json", "png")]
     pacsv.write_csv(table, paths[0])
     J, mu, k = parameters["J"], parameters["mu"], parameters["k"]
     linear = {"G0": 1.0 / k, "omega_0": natural_frequency(J, k), "xi": damping_ratio(J, mu, k)}
@@ -178,9 +183,7 @@ def _orbit(args):
         values = np.linspace(args.start, args.stop, args.num).tolist()
     table = orbit_diagram(args.parameter, values, settings=_run_settings(args), direction=args.direction,
                           strobe_phase=args.strobe_phase, **_where(args), **model_values(args))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path, png_path = out / "orbit.csv", out / "orbit.png"
+    csv_path, png_path = _out_dir(args) / "orbit.csv", _out_dir(args) / "orbit.png"
     pacsv.write_csv(table.rename_columns(["branch", args.parameter, "index", "alpha", "alpha_dot",
                                           "classification"]), csv_path)
     orbit_plot(table, args.parameter, PARAMETERS[tunable_name(args.parameter)].unit, png_path)
