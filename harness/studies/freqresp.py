@@ -17,7 +17,8 @@ import pyarrow as pa
 
 from ..analysis.linear_model import linear_response
 from ..fmi.default_fmu import resolve_fmu
-from .runs import execute, fmu_guid, make_run, run_task, study_client
+from .runners import fmu_guid
+from .runs import execute, make_run, run_lost, run_task, study_client, task_fmu
 from .settings import RunSettings
 
 # The command line's defaults: 40 log-spaced frequencies over 2..40 rad/s
@@ -72,7 +73,7 @@ def frequency_response(omegas=DEFAULT_OMEGAS, amplitudes=DEFAULT_AMPLITUDES, *, 
     guid = fmu_guid(path)
     runs = [make_run({**parameters, "M_w0": a, "omega": w}, settings, guid) for a in amplitudes for w in omegas]
     with study_client(workers, scheduler, client) as client:
-        readings = dict(execute(runs, run_task, client, progress, fmu_path=str(path)))
+        readings = dict(execute(runs, run_task, client, progress, lost=run_lost, fmu=task_fmu(path, client)))
     rows = []
     for run in runs:
         p, r = run.parameters, readings[run.key]

@@ -25,7 +25,7 @@ from ..analysis.poincare import classify_map
 from ..fmi.default_fmu import resolve_fmu
 from ..model.parameters import PARAMETERS
 from .runners import cached_runner
-from .runs import execute, make_run, study_client
+from .runs import execute, make_run, study_client, task_fmu
 from .settings import RunSettings
 
 TUNABLE = tuple(name for name, v in PARAMETERS.items() if v.variability == "tunable")
@@ -103,9 +103,10 @@ def _strobe(runner, t, omega, settings):
     return float(record["time"][-1]), np.column_stack([record["alpha"][every], record["alpha_dot"][every]])
 
 
-def branch_task(branch, fmu_path):
-    """Dask task: ``(label, rows)`` of one branch on this worker's cached FmuRunner."""
-    return branch.label, follow_branch(cached_runner(fmu_path), branch)
+def branch_task(branch, fmu):
+    """Dask task: ``(label, rows)`` of one branch on this process's cached FmuRunner on ``fmu``
+    (a path, or a :class:`~phaseplane.studies.runners.ShippedFmu` on a Dask worker)."""
+    return branch.label, follow_branch(cached_runner(fmu), branch)
 
 
 def orbit_diagram(name="omega", values=None, *, fmu=None, settings=None, direction="both", strobe_phase=0.0,
@@ -159,7 +160,7 @@ def orbit_diagram(name="omega", values=None, *, fmu=None, settings=None, directi
                        settings, strobe_phase) for label in labels]
     path = resolve_fmu(fmu)
     with study_client(workers, scheduler, client) as client:
-        results = dict(execute(branches, branch_task, client, progress, fmu_path=str(path)))
+        results = dict(execute(branches, branch_task, client, progress, fmu=task_fmu(path, client)))
     return pa.Table.from_pylist([row for label in labels for row in results[label]])
 
 

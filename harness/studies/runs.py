@@ -4,7 +4,8 @@ A :class:`Run` holds everything that defines one simulation of a sweep,
 frequency response or identification study; its key, a hash of that and of
 the FMU's GUID, names its result. :func:`run_task` is the unit of work a Dask
 worker (or this process, serially) executes on the process's cached FMU
-instance (:mod:`~phaseplane.studies.runners`).
+instance (:mod:`~phaseplane.studies.runners`); :func:`execute` runs many,
+:func:`task_fmu` tells them where their FMU is.
 """
 
 import contextlib
@@ -16,7 +17,6 @@ import sys
 
 import numpy as np
 import pyarrow as pa
-from fmpy import read_model_description
 
 from .. import parameters as names
 from ..analysis.readings import analyze
@@ -85,11 +85,6 @@ def make_run(values, settings, guid, labels=None):
     return Run(dict(labels or {}), full, noise, settings, key)
 
 
-def fmu_guid(fmu_path):
-    """The GUID of the FMU's model description (part of every run key)."""
-    return read_model_description(str(fmu_path)).guid
-
-
 def run_readings(runner, run):
     """Simulate ``run`` on ``runner`` and return its readings (keys of READINGS).
 
@@ -103,7 +98,7 @@ def run_readings(runner, run):
         record = runner.run(run.parameters, t_stop=(n_transient + s.periods) * period, step_size=step,
                             outputs=("alpha", "M_w", "stuck"))
     except FmuError as e:
-        return dict(_failed(), error=str(e))
+        return failed_readings(str(e))
     sigma = noise_sigma(run.noise, step)
     alpha = add_noise(record["alpha"], sigma, seed=[s.seed, int(run.key, 16)]) if sigma else record["alpha"]
     t_transient = n_transient * period
@@ -125,26 +120,48 @@ def run_readings(runner, run):
     }
 
 
-def _failed():
-    return {name: (None if type_ == pa.string() or pa.types.is_integer(type_) else math.nan)
-            for name, type_ in READINGS.items()}
+def failed_readings(message):
+    """The readings of a run that failed: NaN or null, and ``message`` (not empty) as the error."""
+    readings = {name: (None if type_ == pa.string() or pa.types.is_integer(type_) else math.nan)
+                for name, type_ in READINGS.items()}
+    return dict(readings, error=message or "failed")
 
 
-def run_task(run, fmu_path):
-    """Dask task: ``(key, readings)`` of one run on this worker's cached FmuRunner."""
-    readings = run_readings(cached_runner(fmu_path), run)
+def run_task(run, fmu):
+    """Dask task: ``(key, readings)`` of one run on this process's cached FmuRunner on ``fmu``
+    (a path, or on a Dask worker the :class:`~phaseplane.studies.runners.ShippedFmu` of :func:`task_fmu`)."""
+    readings = run_readings(cached_runner(fmu), run)
     if readings["error"]:
         # The FMU may not recover from what it refused: the next run gets a new instance.
-        discard_runner(fmu_path)
+        discard_runner(fmu)
     return run.key, readings
 
 
-def execute(tasks, function, client=None, progress=False, **kwargs):
+def run_lost(run, error):
+    """``(key, readings)`` of a run whose every worker died running it (``distributed.KilledWorker``)."""
+    return run.key, failed_readings(f"the run killed every Dask worker it was given ({error})")
+
+
+def task_fmu(fmu_path, client=None):
+    """What the tasks are given to find the FMU: its path when serial (``client=None``), else the
+    :class:`~phaseplane.studies.runners.ShippedFmu` sent to every worker of ``client``'s cluster."""
+    if client is None:
+        return str(fmu_path)
+    from .cluster import ship_fmu  # imports distributed: only when Dask is used
+
+    return ship_fmu(client, fmu_path)
+
+
+def execute(tasks, function, client=None, progress=False, lost=None, **kwargs):
     """Yield ``function(task, **kwargs)`` for each task, in the order they finish.
 
     On ``client`` (Dask) the tasks run on its workers; with ``client=None``
     they run here, one after the other, on this process's cached runners.
-    ``progress`` shows a tqdm bar on stderr.
+    ``progress`` shows a tqdm bar on stderr. A task whose worker dies is
+    run again on another (Dask's ``distributed.scheduler.allowed-failures``
+    times); one that killed them all gives ``lost(task, error)``, or raises
+    ``distributed.KilledWorker`` without ``lost``. Any other error of a task
+    is raised here.
     """
     from tqdm import tqdm
 
@@ -157,17 +174,36 @@ def execute(tasks, function, client=None, progress=False, **kwargs):
             finally:
                 close_runners()
             return
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
 
         futures = client.map(function, tasks, pure=False, **kwargs)
+        # Each future is dropped once its result is here: the workers then
+        # forget it, and a worker lost later has nothing of it to recompute.
+        pending = {future.key: (future, task) for future, task in zip(futures, tasks)}
         try:
             # The client's own loop: with two clients in one process (the
             # benchmark's), as_completed would otherwise wait on the newest one's.
-            for _, result in as_completed(futures, loop=client.loop, with_results=True):
-                yield result
+            done = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
+            del futures
+            for future, result in done:
+                task = pending.pop(future.key)[1]
+                if future.status != "finished":
+                    yield _failure(future, result, task, lost, KilledWorker)
+                else:
+                    yield result
                 bar.update()
         finally:
-            client.cancel(futures)
+            client.cancel([future for future, _ in pending.values()])
+
+
+def _failure(future, result, task, lost, KilledWorker):
+    """``lost(task, error)`` for a task that killed its workers; raise any other error of a task."""
+    if future.status == "cancelled":
+        raise RuntimeError(f"the Dask scheduler cancelled task {future.key} (was it restarted?)")
+    error = result[1]
+    if lost is not None and isinstance(error, KilledWorker):
+        return lost(task, error)
+    raise error.with_traceback(result[2])
 
 
 @contextlib.contextmanager
