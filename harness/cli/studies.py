@@ -59,9 +59,12 @@ def _register_sweep(subparsers):
         description="Run the sweep of SPEC.toml (a [grid] or [random] sample over FMU / Table 1 parameters "
                     "and the excitation, [fixed] values, [run] settings, [[heatmap]] plots) on Dask; append "
                     "the readings to DIR/parts/*.parquet and DIR/results.csv; started again on the same DIR "
-                    "it runs only what is missing.")
+                    "it runs only what is missing. A run the FMU refuses is recorded with its message in the "
+                    "error column; one sweep at a time writes to a DIR.")
     parser.add_argument("spec", metavar="SPEC.toml", help="the sweep specification")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory of results and plots")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="run again the runs that failed before in DIR (by default they count as done)")
     add_fmu_option(parser)
     add_dask_options(parser)
     parser.set_defaults(func=_sweep)
@@ -70,21 +73,28 @@ def _register_sweep(subparsers):
 def _sweep(args):
     from ..fmi.default_fmu import resolve_fmu
     from ..plotting.studies import sweep_heatmap
-    from ..studies.runs import fmu_guid, study_client
+    from ..studies.runners import fmu_guid
+    from ..studies.runs import study_client
     from ..studies.sweep import ResultStore, load_spec, run_sweep
 
     path = resolve_fmu(args.fmu)
     plan = load_spec(args.spec, fmu_guid(path))
     out = Path(args.out)
     store = ResultStore(out, plan.varied)
-    with study_client(args.workers, args.scheduler) as client:
-        summary = run_sweep(plan, path, store, client, progress=not args.no_progress)
+    # The store first: a second sweep on the same DIR is refused before a cluster starts.
+    with store.writing(), study_client(args.workers, args.scheduler) as client:
+        summary = run_sweep(plan, path, store, client, progress=not args.no_progress,
+                            retry_failed=args.retry_failed)
     table = store.read()
     for plot in plan.heatmaps:
         sweep_heatmap(table, plot["reading"], plot["x"], plot["y"], plan.varied,
                       out / f"heatmap_{plot['reading']}_{plot['x']}_{plot['y']}.png")
     print(f"{summary['executed']} runs done, {summary['skipped']} already in {out}, {summary['failed']} failed; "
           f"{table.num_rows} results in {out / 'results.csv'}")
+    n_failed = sum(1 for error in table.column("error").to_pylist() if error)
+    if n_failed:
+        print(f"{n_failed} runs in {out} failed: the error column of results.csv says why; --retry-failed "
+              "runs them again")
     return 0
 
 
