@@ -6,7 +6,9 @@ Each round times the same set of runs on a 1-worker and a 2-worker
 LocalCluster, started once each beforehand (start-up is not throughput), so
 that both see the same load of a shared machine; the speed-up is the ratio of
 the medians. A few untimed runs first load each worker's FMU instance (the
-per-worker cache), so only runs are timed. Variant 4 at Table 1, forced at
+per-worker cache; on Dask the FMU is first sent to the workers, once per
+client), so only runs are timed. Each timed sweep writes its result store as
+a user's does (lock, parts, CSV). Variant 4 at Table 1, forced at
 omega = 10 rad/s, the default RunSettings. The load average is printed
 before and after: other processes on the cores lower the speed-up.
 
@@ -25,7 +27,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 from phaseplane.fmi.default_fmu import resolve_fmu
 from phaseplane.studies.cluster import dask_client
-from phaseplane.studies.runs import execute, fmu_guid, make_run, run_task
+from phaseplane.studies.runners import fmu_guid
+from phaseplane.studies.runs import execute, make_run, run_task, task_fmu
 from phaseplane.studies.settings import RunSettings
 from phaseplane.studies.sweep import ResultStore, Sweep, run_sweep
 
@@ -74,7 +77,7 @@ def main():
             ProcessPoolExecutor(1, mp_context=spawn) as pool_one, ProcessPoolExecutor(2, mp_context=spawn) as pool_two:
         clients, pools = {1: one, 2: two}, {1: pool_one, 2: pool_two}
         for n, client in clients.items():  # warm-up: each worker loads its FMU
-            list(execute(batch[:2 * n], run_task, client, fmu_path=str(path)))
+            list(execute(batch[:2 * n], run_task, client, fmu=task_fmu(path, client)))
             pool_throughput(pools[n], batch[:2 * n], path)
         for i in range(args.rounds):
             for n, client in clients.items():
@@ -85,6 +88,9 @@ def main():
     print(f"load average {os.getloadavg()[0]:.2f} after")
     _report("median on Dask", rates)
     _report("median on a process pool (no Dask, the machine's ceiling)", pool_rates)
+    print("Dask against the process pool: " + ", ".join(
+        f"{n} worker{'s' * (n > 1)} {statistics.median(rates[n]) / statistics.median(pool_rates[n]):.2f}"
+        for n in rates))
 
 
 if __name__ == "__main__":
