@@ -50,7 +50,8 @@ class ShipFmu(WorkerPlugin):
 
     def __init__(self, data, fmu):
         self.data, self.fmu, self.version = data, fmu, __version__
-        self.name = f"phaseplane-fmu-{fmu.sha256[:20]}"
+        # The version too: a client of another release registers anew, and its workers are checked.
+        self.name = f"phaseplane-{__version__}-fmu-{fmu.sha256[:20]}"
 
     def setup(self, worker):
         if self.version != __version__:
