@@ -21,6 +21,9 @@ from store_checks import same_readings, stored_rows
 from phaseplane import cli
 
 DASK = Path(sys.executable).with_name("dask")  # the distributed package's own command
+# A result on its way from the killed worker is fetched again once the scheduler has given up connecting
+# to it, after Dask's connect timeout (30 s by default): 5 s is ample on the loopback (README: On a cluster).
+ENV = dict(os.environ, DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT="5s")
 N_RUNS = 24
 SPEC = """\
 [fixed]
@@ -72,7 +75,7 @@ class Cluster:
         cwd.mkdir(exist_ok=True)
         with open(self.root / f"{name}.log", "wb") as log:
             self.processes[name] = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT,
-                                                    start_new_session=True)
+                                                    start_new_session=True, env=ENV)
         return self.processes[name]
 
     def log(self, name):
