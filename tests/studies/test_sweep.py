@@ -278,6 +278,7 @@ def test_retry_failed_replaces_the_failure(fmu_path, guid, serial, tmp_path, mon
     assert run_sweep(spec, fmu_path, ResultStore(tmp_path, spec.varied), retry_failed=True) == {
         "executed": 1, "skipped": 7, "failed": 0}
     _same_rows(stored_rows(tmp_path), stored_rows(serial))  # the failure is gone from the parts too
+    assert len(_parts(tmp_path)) == 1  # merged into one at the end of the retry
 
 
 def test_a_run_that_kills_its_worker_is_recorded_as_lost():
