@@ -30,6 +30,7 @@ class CloseRunners(WorkerPlugin):
     """Close the worker's cached FMU instances (and delete their extracted files) when it shuts down."""
 
     name = "phaseplane-close-runners"
+    idempotent = True  # registered again by the next client, it would close the instances its runs are using
 
     def teardown(self, worker):
         close_runners()
@@ -91,8 +92,8 @@ def _register(client, plugin):
     """Register ``plugin`` with every worker of ``client``'s cluster; ValueError naming why a worker cannot."""
     try:
         client.register_plugin(plugin)
-    except ValueError:
-        raise  # the plugin's own, already saying what to do
+    except (ValueError, OSError):
+        raise  # the plugin's own message, saying what to do; or a connection lost (CommClosedError)
     except Exception as e:  # whatever a worker raised, e.g. it has no phaseplane to unpickle the plugin with
         reason = (str(e).strip().splitlines() or [type(e).__name__])[0]
         raise ValueError(f"a Dask worker could not set up phaseplane ({reason}): install phaseplane "

@@ -23,6 +23,9 @@ from fmpy import read_model_description
 from ..fmi.driver import FmuFileError, FmuRunner
 
 _RUNNERS = {}  # (thread id, path or SHA-256) -> FmuRunner of this process (a Dask worker, or the client)
+# fmpy changes the process's working directory while it loads an FMU's binary: one load at a time, or
+# a thread's load could leave the process in another's extracted FMU, deleted with it.
+_LOADING = threading.Lock()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +66,8 @@ def cached_runner(fmu):
     """This process's FmuRunner on ``fmu`` (a path, or a ShippedFmu on a Dask worker), made on first use."""
     key = _key(fmu)
     if key not in _RUNNERS:
-        _RUNNERS[key] = FmuRunner(fmu) if not isinstance(fmu, ShippedFmu) else _shipped_runner(fmu)
+        with _LOADING:
+            _RUNNERS[key] = FmuRunner(fmu) if not isinstance(fmu, ShippedFmu) else _shipped_runner(fmu)
     return _RUNNERS[key]
 
 

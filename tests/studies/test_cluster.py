@@ -19,6 +19,7 @@ import pytest
 from store_checks import same_readings, stored_rows
 
 from phaseplane import cli
+from phaseplane.studies.cluster import dask_client
 
 DASK = Path(sys.executable).with_name("dask")  # the distributed package's own command
 # A result on its way from the killed worker is fetched again once the scheduler has given up connecting
@@ -150,11 +151,12 @@ def _scheduler_state(cluster):
     return cluster.watch.run_on_scheduler(state)
 
 
-def _wait_for(condition, what, cluster, name, timeout=120):
-    """Poll ``condition`` while the process ``name`` runs; fail with its output should it end first."""
+def _wait_for(condition, what, cluster, *names, timeout=120):
+    """Poll ``condition`` while one of the processes ``names`` runs; fail with their output should all end."""
     deadline = time.monotonic() + timeout
     while not condition():
-        assert cluster.processes[name].poll() is None, f"{name} ended before {what}:\n{cluster.log(name)}"
+        assert any(cluster.processes[name].poll() is None for name in names), \
+            f"{', '.join(names)} ended before {what}:\n" + "\n".join(cluster.log(name) for name in names)
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
         time.sleep(0.02)
 
@@ -175,20 +177,26 @@ def _worker_addresses(cluster):
     return {info["name"]: address for address, info in cluster.watch.scheduler_info()["workers"].items()}
 
 
+def _wait_midway(cluster, *names, busy=None):
+    """Wait until the one sweep of the processes ``names`` has 4 of its runs back and more going on (one
+    of them on the worker ``busy``); return the runs left."""
+    seen = 0
+
+    def midway():
+        nonlocal seen
+        n_tasks, running = _scheduler_state(cluster)
+        seen = max(seen, n_tasks)
+        return seen == N_RUNS and n_tasks <= N_RUNS - 4 and sum(running.values()) and running.get(busy, 1)
+
+    _wait_for(midway, f"4 runs done{f' and {busy} running one' if busy else ''}", cluster, *names)
+    return _scheduler_state(cluster)[0]
+
+
 def test_a_worker_killed_mid_sweep_loses_no_run(cluster, client_dir, reference):
     w1 = _worker_addresses(cluster)["w1"]
     started = time.perf_counter()
     cluster.spawn("sweep", _sweep_argv(cluster), cwd=client_dir)
-    seen = 0
-
-    def w2_busy_midway():
-        nonlocal seen
-        n_tasks, running = _scheduler_state(cluster)
-        seen = max(seen, n_tasks)
-        return seen == N_RUNS and n_tasks <= N_RUNS - 4 and running.get("w2", 0) >= 1
-
-    _wait_for(w2_busy_midway, "w2 running a run, 4 runs done", cluster, "sweep")
-    n_tasks, _ = _scheduler_state(cluster)
+    n_tasks = _wait_midway(cluster, "sweep", busy="w2")
     cluster.kill("w2")
     cluster.add_worker("w3")  # a worker joining mid-sweep gets the FMU from the scheduler
     code, output = _finish(cluster, "sweep")
@@ -231,8 +239,14 @@ def test_a_killed_client_resumes_on_the_same_out(cluster, client_dir, reference)
 
 
 def test_two_sweeps_started_on_the_same_out_at_once(cluster, client_dir, reference):
+    workers = _worker_addresses(cluster)
     for name in ("first", "second"):
         cluster.spawn(name, _sweep_argv(cluster, "shared"), cwd=client_dir)
+    # And another client arriving on the cluster while the runs go on (a second user's study): its set-up
+    # of the workers must leave the instances the runs are using alone.
+    _wait_midway(cluster, "first", "second")
+    with dask_client(cluster.address):
+        pass
     outcomes = [_finish(cluster, name) for name in ("first", "second")]
     ran = [i for i, (code, output) in enumerate(outcomes) if code == 0 and f"{N_RUNS} runs done, 0 already" in output]
     assert len(ran) == 1, outcomes
@@ -244,6 +258,7 @@ def test_two_sweeps_started_on_the_same_out_at_once(cluster, client_dir, referen
         assert other == 0 and f"0 runs done, {N_RUNS} already" in other_output, other_output
     rows = stored_rows(client_dir / "shared")
     assert same_readings(rows, reference)
+    assert _worker_addresses(cluster) == workers  # no worker died of the other client's arrival
     print(f"\ntwo sweeps on one --out at once: exit codes {ok} and {other}; {len(rows)} results, "
           "0 duplicates, 0 missing")
 

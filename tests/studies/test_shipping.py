@@ -1,4 +1,5 @@
-"""The FMU sent to a Dask worker: written once into its local directory, checked before its first run.
+"""The FMU sent to a Dask worker: written once into its local directory, checked before its first run;
+threads of one worker load their FMU instances one at a time.
 
 A worker is stood in for by its two attributes the plugin and the tasks use; the real thing, with
 ``dask worker`` processes, is test_cluster.py.
@@ -6,8 +7,13 @@ A worker is stood in for by its two attributes the plugin and the tasks use; the
 
 import dataclasses
 import hashlib
+import os
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 
+import fmpy.fmi1
 import pytest
 
 from phaseplane.fmi.driver import FmuFileError
@@ -56,3 +62,30 @@ def test_a_plugin_refuses_changed_bytes_and_another_version(fmu_path, worker):
     with pytest.raises(ValueError, match="the client 0.0.1: install the same version on every worker"):
         plugin.setup(worker)
     assert not fmu.copy_in(worker.local_directory).exists()
+
+
+def test_threads_load_their_fmu_instances_one_at_a_time(fmu_path, monkeypatch):
+    """fmpy changes into the FMU's binary folder while it loads it; two threads loading at once must not
+    leave the process in one's folder, which is deleted when that instance is closed."""
+    real_loader, inside = fmpy.fmi1.cdll, threading.Barrier(2, timeout=2)
+
+    class SlowLoader:
+        """Holds each load in the binary's folder until the other thread is there too (or 2 s pass)."""
+
+        def LoadLibrary(self, path):
+            try:
+                inside.wait()
+            except threading.BrokenBarrierError:
+                pass  # loads one at a time: the other thread never came
+            time.sleep(0.05)
+            return real_loader.LoadLibrary(path)
+
+    monkeypatch.setattr(fmpy.fmi1, "cdll", SlowLoader())
+    start = os.getcwd()
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            list(pool.map(lambda _: cached_runner(str(fmu_path)), range(2)))
+        assert os.getcwd() == start
+    finally:
+        os.chdir(start)
+        close_runners()
