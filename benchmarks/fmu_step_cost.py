@@ -5,7 +5,10 @@ Variant 4 forced (Table 1), 1 ms steps. Both FMUs are timed side by side,
 interleaved, best of several rounds, so that the ratio survives a shared,
 noisy machine; absolute times are printed for information only.
 
-    python benchmarks/fmu_step_cost.py [--steps N] [--rounds R]
+    python benchmarks/fmu_step_cost.py [--steps N] [--rounds R] [--fmu FILE.fmu]
+
+--fmu times that build of the FMU instead of one built from the installed
+model (e.g. an older build, to compare).
 """
 
 import argparse
@@ -67,11 +70,12 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--fmu", help="the SteeringPendulum FMU to time (default: built from the installed model)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "Trivial.py").write_text(TRIVIAL)
         trivial_path = FmuBuilder.build_FMU(Path(tmp) / "Trivial.py", dest=tmp)
-        pendulum_path = build_fmu.build(tmp)
+        pendulum_path = args.fmu or build_fmu.build(tmp)
         trivial, trivial_vrs = instance(trivial_path)
         print(f"{'outputs read per step':<24} {'pendulum us':>12} {'trivial us':>11} {'ratio':>6}")
         for label, names in OUTPUT_SETS.items():

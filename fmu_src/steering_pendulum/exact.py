@@ -34,8 +34,9 @@ from .linear_ode import LinearSegment
 from .luz_tar import luz, sgn
 
 # More events than this in one communication step means a Zeno-like chatter
-# the closed forms cannot resolve; the step is refused instead of hanging.
-MAX_EVENTS = 100_000
+# the closed forms cannot resolve, or a step longer than a second of wall
+# time (an event costs about 0.5 ms); the step is refused instead.
+MAX_EVENTS = 1000
 
 
 class ExactSolver:
@@ -65,6 +66,9 @@ class ExactSolver:
         self.M_S = max(p["M_TS0"], p["M_TK0"])
         self._excitation = (p["M_w0"], p["omega"], p["phi"], p["luz_gen"], M_ext)
         self._zones = self.k > 0.0 and self.alpha_0 > 0.0
+        # Without dry friction and freeplay nothing happens where the velocity
+        # is zero: one linear ODE holds throughout, and a stop is no event.
+        self._smooth = self.M_S == 0.0 and not self._zones
 
     def set_excitation(self, params, M_ext):
         """New generator settings or input from now on (the state is kept)."""
@@ -130,8 +134,8 @@ class ExactSolver:
                 self.t = t_end
                 return None
             self._handle(*event)
-        return (f"more than {MAX_EVENTS} stick-slip events before t = {t_end!r} s "
-                f"(chattering at t = {self.t!r} s); reduce the communication step")
+        return (f"more than {MAX_EVENTS} events (stops, breakaways, freeplay edges, generator switches) in "
+                f"the step to t = {t_end!r} s (at t = {self.t!r} s): take shorter communication steps")
 
     def _next_event(self, t_end):
         horizon = min(t_end, self._t_switch)
@@ -142,7 +146,8 @@ class ExactSolver:
 
     def _slip_event(self, horizon):
         s, t0 = self.direction, self.t
-        t_stop = first_zero(lambda t: self._at(t)[1:], t0, horizon, s, self._spacing, self.t_a)
+        t_stop = None if self._smooth else first_zero(lambda t: self._at(t)[1:], t0, horizon, s, self._spacing,
+                                                      self.t_a)
         edge = self._next_edge()
         if edge is not None:
             def past(t):

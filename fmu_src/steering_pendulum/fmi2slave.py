@@ -5,10 +5,14 @@ typed by ``parameters.py``) onto one ``Pendulum`` and translates errors into
 FMI statuses:
 
 - a bad parameter or input value: the ParameterError message is logged with
-  status error and re-raised, which pythonfmu 0.7 reports as fmi2Fatal from
-  fmi2SetReal/fmi2SetInteger (it has no other way to fail a setter);
+  status error and re-raised (HostError), which the FMU's bridge
+  (phaseplane/fmi/fmi2_bridge.c) reports as fmi2Error from
+  fmi2SetReal/fmi2SetInteger, pythonfmu's own binary as fmi2Fatal;
 - a step that cannot be taken: the StepError message is logged with status
-  error and ``do_step`` returns False, i.e. fmi2Discard.
+  discard and ``do_step`` returns False, i.e. fmi2Discard; the model stays
+  where it was;
+- fmi2DoStep after fmi2Terminate, and an output that is not finite: logged
+  and raised as for a bad value.
 
 In the FMU this file is pythonfmu's entry module, top level beside the model
 package, which the build packs under a name of its own
@@ -20,6 +24,7 @@ imports below (lines starting ``from .``) to name it.
 import ctypes
 import functools
 import json
+import math
 import traceback
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -30,12 +35,15 @@ from .parameters import INPUTS, OUTPUTS, PARAMETERS, ParameterError
 
 _SCALAR_CLASSES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 
-# pythonfmu's C++ side (PySlaveInstance::handle_py_exception) releases its
-# references to the instance, its class and its log queue on every Python
-# exception it catches, then keeps using them and releases them again on
-# reset or free: without help the next FMI call uses freed memory and crashes
-# the host. One extra reference to each, taken before every exception that
-# is raised towards the host, balances the count exactly.
+# pythonfmu's own binary (the FMU's Windows binary, and its Linux one where
+# the build could not compile the project's bridge) releases its references
+# to the instance, its class and its log queue on every Python exception it
+# catches (PySlaveInstance::handle_py_exception), then keeps using them and
+# releases them again on reset or free: without help the next FMI call uses
+# freed memory and crashes the host. One extra reference to each, taken
+# before every exception raised towards that binary, balances the count
+# exactly. The project's bridge (phaseplane/fmi/fmi2_bridge.c) owns its
+# references properly and says so with the keyword binary="phaseplane".
 _incref = ctypes.pythonapi.Py_IncRef
 _incref.argtypes = [ctypes.py_object]
 _incref.restype = None
@@ -68,9 +76,15 @@ def _getter(type_):
     def get(self, vrs):
         getters = self._getters[type_]
         try:
-            return [getters[vr]() for vr in vrs]
+            values = [getters[vr]() for vr in vrs]
         except KeyError as e:
             self._fail(f"valueReference {e.args[0]} is not a {type_} variable of SteeringPendulum")
+        if type_ == "Real" and not all(map(math.isfinite, values)):
+            # Steps and settings refuse what would overflow; the start values
+            # are only checked as initialization ends.
+            name, value = next((self.vars[vr].name, v) for vr, v in zip(vrs, values) if not math.isfinite(v))
+            self._fail(f"{name} = {value!r} is not finite: the start values overflow the model")
+        return values
     return get
 
 
@@ -99,6 +113,8 @@ class SteeringPendulum(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._pythonfmu_binary = kwargs.get("binary") != "phaseplane"
+        self._terminated = False
         self.model = Pendulum()
         self._start_time = 0.0
         # Per FMI type: value reference -> getter / setter. Looking a value
@@ -119,15 +135,16 @@ class SteeringPendulum(Fmi2Slave):
         if setter is not None:
             self._setters[spec.type][vr] = setter
 
-    def _log_error(self, message):
+    def _log(self, message, status):
         # FMI 2.0 log messages are printf formats: a literal % must be doubled.
-        self.log(message.replace("%", "%%"), Fmi2Status.error)
+        self.log(message.replace("%", "%%"), status)
 
     def _fail(self, message):
-        """Log ``message`` with status error and raise it to the host (fmi2Fatal)."""
-        self._log_error(message)
-        for obj in (self, type(self), self.log_queue):
-            _incref(obj)
+        """Log ``message`` with status error and raise it to the host (fmi2Error; fmi2Fatal from pythonfmu's binary)."""
+        self._log(message, Fmi2Status.error)
+        if self._pythonfmu_binary:
+            for obj in (self, type(self), self.log_queue):
+                _incref(obj)
         # pythonfmu logs the exception's repr as a printf format too.
         raise HostError(message.replace("%", "%%"))
 
@@ -150,12 +167,18 @@ class SteeringPendulum(Fmi2Slave):
 
     @_entry_point
     def do_step(self, current_time, step_size):
+        if self._terminated:
+            self._fail("fmi2DoStep after fmi2Terminate is not allowed: reset the FMU (fmi2Reset) to simulate again")
         try:
             self.model.do_step(current_time, step_size)
         except StepError as e:
-            self._log_error(str(e))
+            self._log(str(e), Fmi2Status.discard)
             return False
         return True
+
+    @_entry_point
+    def terminate(self):
+        self._terminated = True
 
     @_entry_point
     def _get_fmu_state(self):

@@ -18,9 +18,9 @@ so that the energy balance still closes to the integration error.
 from .excitation import generator
 from .luz_tar import luz, sgn
 
-# A communication step needing more internal steps than this is refused
-# rather than left to run for minutes.
-MAX_STEPS = 10_000_000
+# A communication step needing more internal steps than this (about 25 us
+# each) is refused rather than left to run for more than a second.
+MAX_STEPS = 40_000
 
 
 class KarnoppSolver:

@@ -1,15 +1,36 @@
 """The steering pendulum as a host-independent object: parameters, input,
 solver, outputs and state. The FMI binding (``fmi2slave.py``) maps FMI
 variables onto this class and nothing else; tests can drive it alone.
+
+A communication step either returns outputs the solver resolves (finite, the
+energy balance closed to rounding) or is refused with a StepError that says
+why, and leaves the pendulum where it was. What one step may ask is bounded
+so that no step runs much longer than a second of wall time: deterministic
+bounds, the same on every machine, rather than a clock.
 """
 
 import math
 
 from .exact import ExactSolver
 from .karnopp import KarnoppSolver
-from .parameters import DEFAULTS, INPUTS, OUTPUTS, PARAMETERS, SOLVERS, ParameterError
+from .luz_tar import luz
+from .parameters import DEFAULTS, INPUTS, OUTPUTS, PARAMETERS, PHASE_LIMIT, SOLVERS, ParameterError
 
 _SOLVER_CLASSES = {"exact": ExactSolver, "karnopp": KarnoppSolver}
+_REAL_OUTPUTS = tuple(name for name, spec in OUTPUTS.items() if spec.type == "Real")
+
+# Radians of the fastest mode one step of the exact solver may span: it
+# samples every mode several times per radian to find its events, at about
+# 0.1 ms per radian and 0.5 ms per event, so that 2000 rad (some 300
+# periods; 141 s of Table 1's system) take well under a second.
+MAX_RADIANS_PER_STEP = 2000.0
+# Largest |E_input - (E_kinetic + E_spring - their start) - E_viscous -
+# E_friction| of the exact solver, per joule of its energy scale (see
+# _unbalanced): it closes the balance to rounding, below 1e-14 of it. (The
+# karnopp solver closes it only to its integration error, 1e-8 to 1e-3 as
+# h_karnopp goes from 1e-4 to 1e-2 s: that is the scheme's error, the thing
+# it is kept to measure, and not checked.)
+BALANCE_TOLERANCE = 1e-9
 
 
 class StepError(RuntimeError):
@@ -37,7 +58,7 @@ class Pendulum:
     def set(self, name, value):
         """Set a parameter or the input ``M_ext``; raise ParameterError if not allowed."""
         if name in INPUTS:
-            self.M_ext = INPUTS[name].check(value)
+            value = INPUTS[name].check(value)
         elif name in PARAMETERS:
             spec = PARAMETERS[name]
             value = spec.check(value)
@@ -45,11 +66,32 @@ class Pendulum:
                 raise ParameterError(f"{name} is a fixed parameter: set it before initialization "
                                      f"(or after a reset); tunable are "
                                      f"{', '.join(n for n, s in PARAMETERS.items() if s.variability == 'tunable')}")
-            self.parameters[name] = value
         else:
             raise ParameterError(f"unknown variable {name!r}")
         if self.initialized:
+            self._set_excitation(name, value)
+        elif name in INPUTS:
+            self.M_ext = value
+        else:
+            self.parameters[name] = value
+
+    def _set_excitation(self, name, value):
+        """A tunable parameter or the input mid-run: the solver takes it from now on, or nothing changes."""
+        before = (dict(self.parameters), self.M_ext, self._solver.get_state())
+        if name in INPUTS:
+            self.M_ext = value
+        else:
+            self.parameters[name] = value
+        try:
             self._solver.set_excitation(self.parameters, self.M_ext)
+            moments = [self._solver.output(n) for n in ("M_w", "M_friction")]
+        except (ArithmeticError, ValueError) as e:
+            moments = [e]
+        if not all(isinstance(m, float) and math.isfinite(m) for m in moments):
+            self.parameters, self.M_ext, state = before
+            self._solver = self._solver_class().from_state(self.parameters, self.M_ext, state)
+            raise ParameterError(f"{name} = {value!r} is not allowed here: the moments on the wheel would not "
+                                 f"be finite at t = {self.time!r} s ({moments[0]!r})")
 
     def get(self, name):
         """Value of any parameter, input or output by its FMI name."""
@@ -63,11 +105,21 @@ class Pendulum:
 
     def initialize(self, start_time=0.0):
         """Start the solver at ``start_time`` (s) from alpha_start, alpha_dot_start."""
-        self.time = float(start_time)
-        self._solver = self._new_solver(self.time)
+        time = float(start_time)
+        try:
+            solver = self._new_solver(time)
+            message = self._not_finite(solver, time, _REAL_OUTPUTS)
+        except (ArithmeticError, ValueError) as e:
+            message = f"the solver cannot start from them ({e!r})"
+        if message:
+            raise ParameterError(f"the start values cannot be simulated: {message}")
+        self.time, self._solver = time, solver
 
     def do_step(self, current_time, step_size):
-        """Advance from ``current_time`` to ``current_time + step_size`` (s)."""
+        """Advance from ``current_time`` to ``current_time + step_size`` (s).
+
+        A step that is refused (StepError) leaves the pendulum as it was.
+        """
         if not self.initialized:
             raise StepError("do_step called before initialization")
         current_time, step_size = float(current_time), float(step_size)
@@ -79,10 +131,103 @@ class Pendulum:
             raise StepError(f"communication point {current_time!r} s does not match the FMU time "
                             f"{self.time!r} s (restore a saved FMU state to go back in time)")
         t_end = current_time + step_size
-        message = self._solver.advance(t_end)
+        message = self._too_much(step_size, t_end)
         if message:
             raise StepError(message)
+        before = self._solver.get_state()
+        try:
+            message = self._solver.advance(t_end) or self._unresolved(before, t_end)
+        except (ArithmeticError, ValueError) as e:
+            message = f"the solver failed in the step to t = {t_end!r} s ({e!r})"
+        if message:
+            self._solver = self._solver_class().from_state(self.parameters, self.M_ext, before)
+            raise StepError(message)
         self.time = t_end
+
+    # --- what a step may ask, and what it must give --------------------------
+
+    def _forced(self):
+        p = self.parameters
+        return p["omega"] > 0.0 and p["M_w0"] != 0.0 and p["luz_gen"] < abs(p["M_w0"])
+
+    def _fastest_rate(self):
+        """The fastest rate of the motion, 1/s: the forcing's omega, the spring's sqrt(k/J), the damping's mu/J."""
+        p = self.parameters
+        return max(p["omega"] if self._forced() else 0.0, math.sqrt(p["k"] / p["J"]), p["mu"] / p["J"])
+
+    def _too_much(self, step_size, t_end):
+        """Why the step to ``t_end`` is more than the solver can answer right or in time; None if it is not."""
+        p = self.parameters
+        rate = self._fastest_rate()
+        if SOLVERS[p["solver"]] == "exact" and rate * step_size > MAX_RADIANS_PER_STEP:
+            return (f"a step of {step_size!r} s spans {rate * step_size:.6g} rad of the fastest mode "
+                    f"(max(omega, sqrt(k/J), mu/J) = {rate:.6g} 1/s), more than the {MAX_RADIANS_PER_STEP:g} rad "
+                    f"one step can follow: take communication steps <= {MAX_RADIANS_PER_STEP / rate:.6g} s")
+        # Time itself is resolved to its ulp: the modes' phases rate*t and the
+        # generator's omega*t + phi must stay below PHASE_LIMIT.
+        turned = rate * abs(t_end)
+        phase = p["omega"] * t_end + p["phi"] if self._forced() else 0.0
+        if turned <= PHASE_LIMIT and abs(phase) <= PHASE_LIMIT:
+            return None
+        beyond, last = [], [PHASE_LIMIT / rate]
+        if turned > PHASE_LIMIT:
+            beyond.append(f"the fastest mode (rate max(omega, sqrt(k/J), mu/J) = {rate:.6g} 1/s) has turned "
+                          f"{turned:.6g} rad")
+        if self._forced():
+            last.append((PHASE_LIMIT - abs(p["phi"])) / p["omega"])
+            if abs(phase) > PHASE_LIMIT:
+                beyond.append(f"the generator phase omega*t + phi = {phase:.6g} rad")
+        return (f"at t = {t_end!r} s {' and '.join(beyond)}, beyond 2**23 rad, where time and phase are no "
+                f"longer resolved to 1e-9 rad: this case can be simulated up to t = {min(last):.6g} s")
+
+    def _unresolved(self, before, t):
+        """Why the state the step from ``before`` (a solver state) to ``t`` reached is not an answer; None if it is.
+
+        The motion must be finite at ``t``, and the energy balance close to
+        rounding where the exact solver last integrated the energies: at the
+        anchor of its current segment, the step's last event (an event-free
+        step continues a segment already checked at its start, and the
+        balance is cumulative, so a break shows at the segment's end). This
+        costs no quadrature beyond the solver's own.
+        """
+        message = self._not_finite(self._solver, t, ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction"))
+        if message or SOLVERS[self.parameters["solver"]] != "exact":
+            return message
+        state = self._solver.get_state()
+        if state["t_a"] == before["t_a"]:
+            return None
+        return self._unbalanced(state["t_a"], state["alpha_a"], state["alpha_dot_a"], *state["E_a"])
+
+    @staticmethod
+    def _not_finite(solver, t, names):
+        values = [solver.output(name) for name in names]
+        if all(map(math.isfinite, values)):
+            return None
+        return (f"at t = {t!r} s the motion leaves the range of floating point: "
+                + ", ".join(f"{name} = {value!r}" for name, value in zip(names, values) if not math.isfinite(value)))
+
+    def _unbalanced(self, t, alpha, alpha_dot, E_input, E_viscous, E_friction):
+        """Why the energies at time ``t`` in state (alpha, alpha_dot) break the balance; None if they do not."""
+        p = self.parameters
+        stored = 0.5 * p["J"] * alpha_dot ** 2 + 0.5 * p["k"] * luz(alpha, p["alpha_0"]) ** 2
+        residual = E_input - (stored - self._stored_start()) - E_viscous - E_friction
+        # The energies are differences of moment x angle products: their
+        # rounding is relative to those products, not to the differences.
+        moments = abs(p["M_w0"]) + abs(self.M_ext) + p["M_TK0"] + p["M_TS0"] + p["k"] * abs(alpha)
+        scale = abs(E_input) + stored + self._stored_start() + E_viscous + E_friction \
+            + moments * (abs(alpha) + p["alpha_0"])
+        if abs(residual) <= BALANCE_TOLERANCE * scale:
+            return None
+        return (f"at t = {t!r} s the energy balance does not close: input work {E_input!r} J, stored and "
+                f"dissipated {E_input - residual!r} J (residual {residual:.3g} J, more than {BALANCE_TOLERANCE:g} "
+                f"of the energy scale {scale:.6g} J): the solver cannot resolve this case")
+
+    def _stored_start(self):
+        """Kinetic and spring energy of the start state, J."""
+        p = self.parameters
+        return 0.5 * p["J"] * p["alpha_dot_start"] ** 2 + 0.5 * p["k"] * luz(p["alpha_start"], p["alpha_0"]) ** 2
+
+    # --- state ---------------------------------------------------------------
 
     def get_state(self):
         """Everything needed to continue bit-identically, as a JSON-able dict."""

@@ -16,6 +16,13 @@ class ParameterError(ValueError):
     """A value outside the range the physics allows; the message names both."""
 
 
+# Largest phase, rad, the solvers resolve to 1e-9 rad: the spacing of doubles
+# (ulp) is 2**-29 rad = 1.9e-9 rad just below 2**23, so a phase rounds by at
+# most 9.3e-10 rad. Beyond it sin(omega*t + phi) loses the digits the solver
+# needs.
+PHASE_LIMIT = 2.0 ** 23
+
+
 @dataclass(frozen=True)
 class Variable:
     """One model variable.
@@ -39,8 +46,13 @@ class Variable:
         ``"Real"``, ``"Integer"`` or ``"Boolean"``.
     minimum : float or None
         Lower bound; ``min_inclusive`` tells whether it is allowed itself.
+    maximum : float or None
+        Upper bound, allowed itself.
     paper_name : str or None
         The name in the paper's Table 1, where it has one.
+    reason : str or None
+        Why a bound is where it is, when the physics alone does not say
+        (a limit of the solver); told with a refusal.
     """
 
     name: str
@@ -54,14 +66,18 @@ class Variable:
     min_inclusive: bool = True
     maximum: float = None
     paper_name: str = None
+    reason: str = None
 
     def allowed(self):
-        """The allowed range in words, e.g. ``'> 0'`` or ``'0 or 1'``."""
+        """The allowed range in words, e.g. ``'finite and > 0.0'`` or ``'0 or 1'``."""
         if self.type == "Integer":
             return " or ".join(str(i) for i in range(int(self.minimum), int(self.maximum) + 1))
-        if self.minimum is None:
-            return "finite"
-        return ("finite and >= " if self.min_inclusive else "finite and > ") + repr(self.minimum)
+        bounds = []
+        if self.minimum is not None:
+            bounds.append((">= " if self.min_inclusive else "> ") + repr(self.minimum))
+        if self.maximum is not None:
+            bounds.append("<= " + repr(self.maximum))
+        return " and ".join(["finite", *bounds])
 
     def check(self, value):
         """Return ``value`` converted to the variable's type, or raise ParameterError."""
@@ -75,8 +91,11 @@ class Variable:
         ok = math.isfinite(value)
         if ok and self.minimum is not None:
             ok = value >= self.minimum if self.min_inclusive else value > self.minimum
+        if ok and self.maximum is not None:
+            ok = value <= self.maximum
         if not ok:
-            raise ParameterError(f"{self.name} = {value!r} is not allowed: {what} must be {self.allowed()}")
+            reason = f" ({self.reason})" if self.reason else ""
+            raise ParameterError(f"{self.name} = {value!r} is not allowed: {what} must be {self.allowed()}{reason}")
         return value
 
 
@@ -110,8 +129,11 @@ PARAMETERS = {v.name: v for v in (
     _p("M_w0", 1.0, "N.m", "amplitude of the built-in sinusoidal generator", "Ampl",
        variability="tunable"),
     _p("omega", 1.0, "rad/s", "angular frequency of the built-in generator", "Omega",
-       minimum=0.0, variability="tunable"),
-    _p("phi", 0.0, "rad", "phase of the built-in generator at t = 0", variability="tunable"),
+       minimum=0.0, maximum=PHASE_LIMIT, variability="tunable",
+       reason="beyond 2**23 rad/s the phase omega*t is not resolved to 1e-9 rad even for the first second"),
+    _p("phi", 0.0, "rad", "phase of the built-in generator at t = 0", minimum=-PHASE_LIMIT,
+       maximum=PHASE_LIMIT, variability="tunable",
+       reason="beyond 2**23 rad sin(omega*t + phi) is not resolved to 1e-9 rad: give phi modulo 2*pi"),
     _p("luz_gen", 0.0, "N.m", "freeplay (dead zone) of the built-in generator", "Luz_gen",
        minimum=0.0, variability="tunable"),
     _p("solver", 0, None, "solver: 0 exact (events located in time), 1 karnopp (paper's hard zeroing)",

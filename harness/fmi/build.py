@@ -16,10 +16,12 @@ sources give the same bytes: sorted entries, fixed timestamps, a GUID that is
 a hash of the content and no generation date (unless SOURCE_DATE_EPOCH is set,
 which then fixes both).
 
-On Linux the binary is also linked to the build machine's libpython (see
-:func:`link_python_runtime`), so that a host that is not a Python process
-can load it; without a C compiler, patchelf or a shared libpython the build
-warns and keeps pythonfmu's plain binary, which loads in Python hosts only.
+On Linux the binary is the project's own FMI bridge (``fmi2_bridge.c``),
+compiled here and linked to the build machine's libpython (see
+:func:`bridge_binary`), so that a host that is not a Python process can load
+it; without a C compiler, the Python headers or a shared libpython the build
+warns and keeps pythonfmu's binary, which loads in Python hosts only. The
+Windows binary is pythonfmu's.
 """
 
 import contextlib
@@ -41,8 +43,8 @@ from pathlib import Path
 
 MODEL_NAME = "SteeringPendulum"
 LINUX_BINARY = f"binaries/linux64/{MODEL_NAME}.so"
-# Beside the binary in the FMU; found through the binary's RUNPATH $ORIGIN.
-PYGLOBAL_SHIM = f"{MODEL_NAME}_pyglobal.so"
+# The FMI bridge, compiled by the build into LINUX_BINARY (package data).
+BRIDGE_SOURCE = Path(__file__).with_name("fmi2_bridge.c")
 
 # SI base-unit exponents of every unit the variable table uses (rad is a
 # base unit of its own in FMI 2.0).
@@ -130,7 +132,7 @@ def build(dest="dist", model_dir=None):
         root = slave(instance_name="build", resources="").to_xml(
             {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True})
         variables = {**parameters.PARAMETERS, **parameters.INPUTS, **parameters.OUTPUTS}
-    entries.update(link_python_runtime(entries[LINUX_BINARY]))
+    entries.update(bridge_binary())
     complete_model_description(root, variables)
     entries["documentation/index.html"] = documentation(variables).encode("utf-8")
     entries["modelDescription.xml"] = _with_content_guid(root, entries)
@@ -180,70 +182,57 @@ def _packed(entries, package, entry):
                 del sys.modules[name]
 
 
-# A library loaded as DT_NEEDED of a dlopen'ed object gets local symbol scope,
-# so the extension modules Python imports later (math, _ctypes, _json) could
-# not resolve Py* symbols. The constructor runs when the host dlopens the FMU
-# binary, before fmi2Instantiate starts Python, and promotes the already
-# loaded libpython to global scope. In a Python host libpython (or the
-# executable) is global already and this changes nothing.
-_PYGLOBAL_SOURCE = r"""
-#include <dlfcn.h>
-#include <stdio.h>
+def bridge_binary():
+    """The FMU's Linux binary: :data:`BRIDGE_SOURCE` compiled against this Python.
 
-__attribute__((constructor)) static void promote_libpython(void)
-{
-    if (!dlopen(LIBPYTHON, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL))
-        fprintf(stderr, "SteeringPendulum: cannot give " LIBPYTHON " global scope: %s\n", dlerror());
-}
-"""
-
-
-def link_python_runtime(binary):
-    """Make the Linux FMU binary load the build machine's Python by itself.
-
-    pythonfmu's binary leaves the Py* symbols to the host process. This
-    records libpython (by soname, searched in the build Python's LIBDIR via
-    RUNPATH, or in LD_LIBRARY_PATH, which takes precedence) and a shim that
-    gives it global scope as needed libraries of the binary.
-
-    Parameters
-    ----------
-    binary : bytes
-        pythonfmu's ``binaries/linux64/<model>.so``.
+    The bridge implements the FMI 2.0 co-simulation API over the slave's
+    Python methods, as pythonfmu's binary does, without that binary's memory
+    errors (an interpreter finalized by an exit handler after the C++ runtime
+    freed what it reads; references released twice on an exception) and with
+    errors reported whatever loggingOn says. It needs libpython (by soname,
+    found through RUNPATH in this Python's LIBDIR, or in LD_LIBRARY_PATH,
+    which takes precedence), so that a host that is not a Python process can
+    load it; in a Python host it uses the host's interpreter.
 
     Returns
     -------
     dict
-        FMU entries to replace or add: the patched binary and the shim; empty
-        (with a warning) when the build machine cannot make them.
+        ``{LINUX_BINARY: bytes}``, or empty (with a warning: pythonfmu's
+        binary stays, which loads in Python hosts only) where this machine
+        cannot build it.
     """
     libpython, libdir = sysconfig.get_config_var("INSTSONAME"), sysconfig.get_config_var("LIBDIR")
-    compiler, patchelf = shutil.which(os.environ.get("CC", "cc")), _patchelf()
-    missing = [what for what, ok in (("a C compiler (cc or $CC)", compiler), ("patchelf", patchelf),
-                                     ("a shared libpython", sysconfig.get_config_var("Py_ENABLE_SHARED")))
-               if not ok]
-    if missing or not sys.platform.startswith("linux"):
-        warnings.warn(f"{LINUX_BINARY} left as pythonfmu built it: it loads in Python hosts only "
-                      f"(missing: {', '.join(missing) or 'a Linux build machine'})", stacklevel=2)
-        return {}
-    with tempfile.TemporaryDirectory(prefix="pyglobal_") as tmp:
-        tmp = Path(tmp)
-        (tmp / "pyglobal.c").write_text(_PYGLOBAL_SOURCE)
+    include = sysconfig.get_paths()["include"]
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    missing = [what for what, ok in (
+        ("a Linux build machine", sys.platform.startswith("linux")),
+        ("a C compiler (cc or $CC)", compiler),
+        ("a shared libpython", sysconfig.get_config_var("Py_ENABLE_SHARED") and libpython and libdir
+         and Path(libdir, libpython).is_file()),
+        ("the Python headers (Python.h)", Path(include, "Python.h").is_file())) if not ok]
+    if missing:
+        return _keep_pythonfmu_binary(f"missing: {', '.join(missing)}")
+    with tempfile.TemporaryDirectory(prefix="fmi2_bridge_") as tmp:
+        shutil.copyfile(BRIDGE_SOURCE, Path(tmp, BRIDGE_SOURCE.name))
         # Relative names, run in tmp: no temporary path reaches the output.
-        subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-s", f'-DLIBPYTHON="{libpython}"',
-                        "-o", PYGLOBAL_SHIM, "pyglobal.c"], cwd=tmp, check=True)
-        (tmp / "fmu.so").write_bytes(binary)
-        subprocess.run([patchelf, "--add-needed", libpython, "--add-needed", PYGLOBAL_SHIM,
-                        "--set-rpath", f"$ORIGIN:{libdir}", "fmu.so"], cwd=tmp, check=True)
-        return {LINUX_BINARY: (tmp / "fmu.so").read_bytes(),
-                f"binaries/linux64/{PYGLOBAL_SHIM}": (tmp / PYGLOBAL_SHIM).read_bytes()}
+        done = subprocess.run(
+            [compiler, "-shared", "-fPIC", "-O2", "-s", "-fvisibility=hidden", "-Wall", "-pthread",
+             f"-I{include}", f'-DMODEL_CLASS="{MODEL_NAME}"', f'-DLIBPYTHON="{libpython}"', "-o", "fmu.so",
+             BRIDGE_SOURCE.name, f"-L{libdir}", f"-l:{libpython}", "-ldl", "-Wl,-z,defs",
+             # Never unmapped (as pythonfmu's C++ binary, whose unique symbols
+             # make it so): a host's dlclose too many stays harmless.
+             "-Wl,-z,nodelete", "-Wl,--enable-new-dtags", f"-Wl,-rpath,{libdir}"],
+            cwd=tmp, capture_output=True, text=True)
+        if done.returncode != 0:
+            return _keep_pythonfmu_binary(f"{Path(compiler).name} failed: "
+                                          f"{(done.stderr.strip().splitlines() or ['no message'])[0]}")
+        return {LINUX_BINARY: Path(tmp, "fmu.so").read_bytes()}
 
 
-def _patchelf():
-    # The PyPI wheel installs the executable beside this interpreter, which
-    # need not be on PATH (a venv not activated).
-    beside = Path(sys.executable).with_name("patchelf")
-    return str(beside) if beside.is_file() else shutil.which("patchelf")
+def _keep_pythonfmu_binary(reason):
+    warnings.warn(f"{LINUX_BINARY} left as pythonfmu built it: it loads in Python hosts only ({reason})",
+                  stacklevel=3)
+    return {}
 
 
 def complete_model_description(root, variables):

@@ -53,8 +53,7 @@ def many_instances(fmu, n):
         for k in range(10):
             instance.doStep(k * 1e-3, 1e-3)
         instance.terminate()
-        instance.freeInstance()
-        instance.freeLibrary()
+        instance.freeInstance()  # fmpy: fmi2FreeInstance, then dlclose
         if i + 1 in (n // 10, n):
             samples[i + 1] = rss_bytes()
     return {"rss": samples}

@@ -1,8 +1,9 @@
 """Bad input gets a non-OK FMI status and a message naming the variable and its range.
 
-pythonfmu 0.7 can fail a setter only by an exception, which it reports as
-fmi2Fatal; a step that cannot be taken returns fmi2Discard. Either way the
-instance still answers afterwards and the process survives.
+A refused value fails its setter with fmi2Error (the FMU's bridge turns the
+binding's exception into it); a step that cannot be taken returns
+fmi2Discard. Either way the instance still answers afterwards and the
+process survives.
 """
 
 import math
@@ -16,7 +17,7 @@ import pytest
 from phaseplane.fmi.driver import FmuError, FmuRunner
 from phaseplane.model.parameters import INPUTS, PARAMETERS
 
-FATAL, DISCARD = 4, 2
+ERROR, DISCARD = 3, 2
 NAN, INF = math.nan, math.inf
 REPO = Path(__file__).resolve().parents[2]
 
@@ -42,7 +43,7 @@ def _assert_still_answers(runner, fmu_path):
 def test_bad_parameter_is_refused_with_its_range(runner, fmu_path, name, value):
     with pytest.raises(FmuError) as error:
         runner.start({name: value})
-    assert error.value.status == FATAL
+    assert error.value.status == ERROR
     message = error.value.messages[0]
     assert message.startswith(f"{name} = ") and PARAMETERS[name].allowed() in message
     _assert_still_answers(runner, fmu_path)
@@ -52,7 +53,7 @@ def test_bad_parameter_is_refused_with_its_range(runner, fmu_path, name, value):
 def test_non_finite_input_is_refused(runner, fmu_path, value):
     with pytest.raises(FmuError) as error:
         runner.run({}, 0.1, 1e-2, M_ext=np.full(10, value))
-    assert error.value.status == FATAL
+    assert error.value.status == ERROR
     message = error.value.messages[0]
     assert message.startswith("M_ext = ") and INPUTS["M_ext"].allowed() in message
     _assert_still_answers(runner, fmu_path)
@@ -79,7 +80,7 @@ def test_fixed_parameter_after_initialization_is_refused(runner, fmu_path):
     runner.start({})
     with pytest.raises(FmuError) as error:
         runner.set("J", 2.0)
-    assert error.value.status == FATAL
+    assert error.value.status == ERROR
     message = error.value.messages[0]
     assert "J is a fixed parameter" in message and "before initialization" in message
     _assert_still_answers(runner, fmu_path)

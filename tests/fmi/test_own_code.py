@@ -13,21 +13,23 @@ from phaseplane.fmi.build import build
 from phaseplane.fmi.driver import FmuRunner
 
 RUN = {"parameters": {}, "t_stop": 2.0, "step_size": 1e-3}
-# Twice the inertia, in the solver itself: what a changed model would be.
-ORIGINAL = 'self.J, self.mu, self.k, self.alpha_0 = p["J"], p["mu"], p["k"], p["alpha_0"]'
-ALTERED = 'self.J, self.mu, self.k, self.alpha_0 = 2.0 * p["J"], p["mu"], p["k"], p["alpha_0"]'
+# Twice the inertia by default: what a changed model would be. (Not in the
+# solver alone: the model's energy check, which takes J from the
+# parameters, would refuse the first step with an event.)
+ORIGINAL = '_p("J", 0.5, "kg.m2"'
+ALTERED = '_p("J", 1.0, "kg.m2"'
 
 
 @pytest.fixture(scope="module")
 def altered_fmu(tmp_path_factory):
-    """An FMU built from a copy of the model sources with J doubled in the exact solver."""
+    """An FMU built from a copy of the model sources with J doubled by default."""
     from conftest import MODEL_DIR
 
     sources = tmp_path_factory.mktemp("altered") / "steering_pendulum"
     shutil.copytree(MODEL_DIR, sources, ignore=shutil.ignore_patterns("__pycache__"))
-    exact = sources / "exact.py"
-    assert ORIGINAL in exact.read_text()
-    exact.write_text(exact.read_text().replace(ORIGINAL, ALTERED))
+    table = sources / "parameters.py"
+    assert ORIGINAL in table.read_text()
+    table.write_text(table.read_text().replace(ORIGINAL, ALTERED))
     return build(tmp_path_factory.mktemp("altered_fmu"), sources)
 
 
@@ -52,7 +54,7 @@ def test_two_builds_keep_apart_in_one_process(fmu_path, altered_fmu):
             importlib.import_module(module.name)
     assert "phaseplane.model.exact" in sys.modules
     original, altered = alone(fmu_path), alone(altered_fmu)
-    assert abs(altered - original) > 1e-4  # the change shows: alpha(2 s) = 0.0181 vs 0.0183 rad
+    assert abs(altered - original) > 1e-4  # the change shows: alpha(2 s) = 0.01809 vs 0.01827 rad
     for _ in range(2):  # in turns, each loaded again after the other
         assert in_this_process(fmu_path) == original
         assert in_this_process(altered_fmu) == altered

@@ -5,7 +5,8 @@
  * dlopens BINARY, instantiates it, sets the Real start values VR=VALUE,
  * initializes at t = 0, steps to T_STOP with a fixed STEP and prints
  * "time value" of the Real VR_OUT at the start and after every step, with
- * 17 significant digits (enough to compare doubles exactly). The FMI 2.0
+ * 17 significant digits (enough to compare doubles exactly); then
+ * terminates, frees the instance, dlcloses BINARY and exits. The FMI 2.0
  * types are declared here so that the test needs no FMI headers.
  */
 #include <dlfcn.h>
@@ -114,5 +115,9 @@ int main(int argc, char **argv)
     }
     check(((ComponentCall)symbol(library, "fmi2Terminate"))(c), "fmi2Terminate");
     ((FreeInstance)symbol(library, "fmi2FreeInstance"))(c);
+    if (dlclose(library) != 0) {
+        fprintf(stderr, "c_host: %s\n", dlerror());
+        return 5;
+    }
     return 0;
 }

@@ -1,13 +1,15 @@
 """The FMU in a host that is not a Python process: tests/hosts/c_host.c.
 
 The C host dlopens the FMU binary with no LD_PRELOAD, PYTHONHOME or
-LD_LIBRARY_PATH: the binary finds the build machine's libpython through its
-own needed libraries (phaseplane.fmi.build.link_python_runtime).
+LD_LIBRARY_PATH: the binary (the project's FMI bridge,
+phaseplane.fmi.build.bridge_binary) finds the build machine's libpython as a
+needed library of its own and starts Python itself.
 """
 
 import os
 import shutil
 import subprocess
+import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -51,12 +53,12 @@ def _run_c_host(c_host, unzipped, parameters, t_stop=20.0, step=1e-3):
     return np.loadtxt(done.stdout.splitlines()).T
 
 
-def test_binary_needs_libpython_and_the_shim(unzipped):
-    """ldd resolves libpython and the shim from the binary's own RUNPATH."""
+def test_binary_needs_libpython(unzipped):
+    """ldd resolves libpython from the binary's own RUNPATH."""
     ldd = subprocess.run(["ldd", str(unzipped / build_fmu.LINUX_BINARY)], capture_output=True, text=True,
                          check=True).stdout
     assert "not found" not in ldd
-    assert "libpython" in ldd and build_fmu.PYGLOBAL_SHIM in ldd
+    assert sysconfig.get_config_var("INSTSONAME") in ldd
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -71,4 +73,4 @@ def test_c_host_matches_fmpy(c_host, unzipped, runner, case):
 def test_without_a_compiler_the_build_warns_and_keeps_the_plain_binary(monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-here")
     with pytest.warns(UserWarning, match="Python hosts only.*C compiler"):
-        assert build_fmu.link_python_runtime(b"\x7fELF") == {}
+        assert build_fmu.bridge_binary() == {}
