@@ -18,6 +18,7 @@ from .parameters import DEFAULTS, INPUTS, OUTPUTS, PARAMETERS, PHASE_LIMIT, SOLV
 
 _SOLVER_CLASSES = {"exact": ExactSolver, "karnopp": KarnoppSolver}
 _REAL_OUTPUTS = tuple(name for name, spec in OUTPUTS.items() if spec.type == "Real")
+_MOTION = ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction")
 
 # Radians of the fastest mode one step of the exact solver may span: it
 # samples every mode several times per radian to find its events, at about
@@ -35,6 +36,11 @@ BALANCE_TOLERANCE = 1e-9
 
 class StepError(RuntimeError):
     """A communication step that cannot be taken; the message says why."""
+
+
+def _out_of_range(error):
+    """What an ArithmeticError or ValueError of the solver's math means for the motion."""
+    return f"the motion leaves the range of floating point ({type(error).__name__}: {error})"
 
 
 class Pendulum:
@@ -86,12 +92,12 @@ class Pendulum:
             self._solver.set_excitation(self.parameters, self.M_ext)
             moments = [self._solver.output(n) for n in ("M_w", "M_friction")]
         except (ArithmeticError, ValueError) as e:
-            moments = [e]
+            moments = [_out_of_range(e)]
         if not all(isinstance(m, float) and math.isfinite(m) for m in moments):
             self.parameters, self.M_ext, state = before
             self._solver = self._solver_class().from_state(self.parameters, self.M_ext, state)
-            raise ParameterError(f"{name} = {value!r} is not allowed here: the moments on the wheel would not "
-                                 f"be finite at t = {self.time!r} s ({moments[0]!r})")
+            raise ParameterError(f"{name} = {value!r} is not allowed at t = {self.time!r} s: the moments on the "
+                                 f"wheel would not be finite (M_w, M_friction = {', '.join(map(str, moments))})")
 
     def get(self, name):
         """Value of any parameter, input or output by its FMI name."""
@@ -110,7 +116,7 @@ class Pendulum:
             solver = self._new_solver(time)
             message = self._not_finite(solver, time, _REAL_OUTPUTS)
         except (ArithmeticError, ValueError) as e:
-            message = f"the solver cannot start from them ({e!r})"
+            message = f"at t = {time!r} s {_out_of_range(e)}"
         if message:
             raise ParameterError(f"the start values cannot be simulated: {message}")
         self.time, self._solver = time, solver
@@ -138,7 +144,7 @@ class Pendulum:
         try:
             message = self._solver.advance(t_end) or self._unresolved(before, t_end)
         except (ArithmeticError, ValueError) as e:
-            message = f"the solver failed in the step to t = {t_end!r} s ({e!r})"
+            message = f"in the step to t = {t_end!r} s {_out_of_range(e)}"
         if message:
             self._solver = self._solver_class().from_state(self.parameters, self.M_ext, before)
             raise StepError(message)
@@ -190,7 +196,7 @@ class Pendulum:
         balance is cumulative, so a break shows at the segment's end). This
         costs no quadrature beyond the solver's own.
         """
-        message = self._not_finite(self._solver, t, ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction"))
+        message = self._not_finite(self._solver, t, _MOTION)
         if message or SOLVERS[self.parameters["solver"]] != "exact":
             return message
         state = self._solver.get_state()
@@ -200,6 +206,7 @@ class Pendulum:
 
     @staticmethod
     def _not_finite(solver, t, names):
+        """Which of the outputs ``names`` of ``solver`` at time ``t`` are not finite; None if all are."""
         values = [solver.output(name) for name in names]
         if all(map(math.isfinite, values)):
             return None
