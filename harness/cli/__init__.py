@@ -3,9 +3,10 @@
 Each subcommand lives in a module of this package that provides
 ``register(subparsers)``: it adds its parser and sets ``func(args) -> int``
 (the exit code). Registering imports nothing heavy (``phaseplane --help``
-stays quick); a command imports what it uses when it runs. A mistake of the
-user's (bad parameter, missing file, malformed record) is reported in one
-line with exit code 2, never a traceback.
+stays quick); a command imports what it uses when it runs. Every error (a
+mistake of the user's: bad argument or parameter, missing file, malformed
+record, a request too large for memory; or a bug) is reported in one line on
+stderr with exit code 2, never a traceback.
 """
 
 import argparse
@@ -18,6 +19,13 @@ COMMAND_MODULES = ("experiments", "regress", "studies", "identify", "build")
 
 class UsageError(ValueError):
     """A mistake in what the user asked for; reported in one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (argparse prints the usage first)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def add_fmu_option(parser):
@@ -57,7 +65,7 @@ def build_parser():
     """The argument parser of ``phaseplane`` with every subcommand."""
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="phaseplane",
         description="Torsional vibrations of a motorcycle steering system in the phase plane "
                     "(Zardecki and Debowski 2017): simulate the SteeringPendulum FMU, analyse records.")
@@ -77,8 +85,22 @@ def main(argv=None):
     try:
         return args.func(args)
     except (ValueError, FmuError, OSError) as e:
-        print(f"phaseplane: error: {e}", file=sys.stderr)
-        return 2
+        return _fail(_first_line(e))
+    except MemoryError:
+        return _fail("out of memory: the request is larger than this machine can hold (fewer or shorter runs, "
+                     "or fewer samples)")
     except KeyboardInterrupt:
         print("phaseplane: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug: still one line, with what it was
+        return _fail(f"internal error, {type(e).__name__}: {_first_line(e)} (please report it with the command "
+                     "that gave it)")
+
+
+def _first_line(error):
+    return (str(error).strip().splitlines() or [type(error).__name__])[0]
+
+
+def _fail(message):
+    print(f"phaseplane: error: {message}", file=sys.stderr)
+    return 2

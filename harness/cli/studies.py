@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from . import UsageError, add_dask_options, add_fmu_option, add_model_options, model_values
-from ..studies.settings import RunSettings
+from ..studies.settings import MAX_RUNS, RunSettings
 
 
 def register(subparsers):
@@ -62,6 +62,8 @@ def _register_sweep(subparsers):
                     "it runs only what is missing.")
     parser.add_argument("spec", metavar="SPEC.toml", help="the sweep specification")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory of results and plots")
+    parser.add_argument("--force", action="store_true",
+                        help=f"run a sweep of more than {MAX_RUNS} runs")
     add_fmu_option(parser)
     add_dask_options(parser)
     parser.set_defaults(func=_sweep)
@@ -74,7 +76,7 @@ def _sweep(args):
     from ..studies.sweep import ResultStore, load_spec, run_sweep
 
     path = resolve_fmu(args.fmu)
-    plan = load_spec(args.spec, fmu_guid(path))
+    plan = load_spec(args.spec, fmu_guid(path), args.force)
     out = Path(args.out)
     store = ResultStore(out, plan.varied)
     with study_client(args.workers, args.scheduler) as client:

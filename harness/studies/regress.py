@@ -12,8 +12,13 @@ are the four variants of the paper x free/forced and one driven by the input
 ``phaseplane regress --fmu FMU --reference DIR`` simulates every case of DIR
 and compares each signal of ``_ref.csv`` with a tolerance tube
 (``fmpy.util.validate_signal``: catches a changed shape) and a strict bound
-on the largest absolute error (catches any change at all). Exit code 0 when
-every case passes, 1 when any fails, 2 on bad arguments. The FMU runs in a
+on the largest absolute error (catches any change at all). A reference must
+cover its experiment: samples from the ``.opt`` StartTime to its StopTime,
+evenly spaced at a whole number of StepSizes, none missing, all finite (and
+an input table from the start to the last step); a case whose reference is
+cut, gapped or coarser than its StepSize allows fails without being run,
+naming what is missing. Exit code 0 when every case passes, 1 when any
+fails, 2 on bad arguments. The FMU runs in a
 fresh process (:mod:`phaseplane.fmi.fresh_process`), so that what is tested
 and written is the FMU's own behaviour, apart from whatever this process has
 imported, and a crash of the FMU is reported, not suffered.
@@ -207,6 +212,63 @@ def _read_opt(path):
     return options
 
 
+def coverage_problems(options, reference, inputs):
+    """What the reference record (and input table) of a case lack to cover its experiment.
+
+    Parameters
+    ----------
+    options : dict
+        The case's ``.opt`` values (StartTime, StopTime, StepSize, s).
+    reference : dict of numpy.ndarray
+        The reference record: ``time`` and the signals.
+    inputs : tuple of numpy.ndarray or None
+        The input table ``(times, values)``, held from each time to the next.
+
+    Returns
+    -------
+    list of str
+        One line per problem; empty when the reference covers the experiment.
+    """
+    start, stop, step = options["StartTime"], options["StopTime"], options["StepSize"]
+    problems = _sampling_problems(f"{MODEL}_ref.csv", reference["time"], start, stop, step)
+    problems += [f"{MODEL}_ref.csv: {name} has {np.count_nonzero(~np.isfinite(values))} samples that are not "
+                 f"finite" for name, values in reference.items() if not np.all(np.isfinite(values))]
+    if inputs is not None:
+        problems += _sampling_problems(f"{MODEL}_in.csv", inputs[0], start, stop, step, held=True)
+    return problems
+
+
+def _sampling_problems(name, t, start, stop, step, held=False):
+    """Why the times ``t`` are not an even sampling of [start, stop] at a whole number of steps.
+
+    A ``held`` table (an input, held from each time to the next) needs its
+    last sample at the last step's start, stop - step, and may reach beyond.
+    """
+    slack = 1e-6 * step
+    if t.size < 2 or not (math.isfinite(step) and step > 0 and stop > start):
+        return [f"{name}: {t.size} samples cannot cover t = {start!r}..{stop!r} s at StepSize {step!r} s"]
+    spacing = float(np.median(np.diff(t)))
+    problems = []
+    if abs(spacing / step - round(spacing / step)) * step > slack or round(spacing / step) < 1:
+        problems.append(f"{name}: sampled every {spacing:g} s, not at a whole number of StepSizes ({step:g} s)")
+        spacing = step
+    if t[0] > start + slack or (not held and t[0] < start - slack):
+        problems.append(f"{name}: starts at t = {t[0]:g} s, not at StartTime = {start:g} s "
+                        f"({max(round((t[0] - start) / spacing), 0)} samples missing before it)")
+    end, what = (stop - step, "the last step's start, StopTime - StepSize") if held else (stop, "StopTime")
+    if t[-1] < end - slack or (not held and t[-1] > end + slack):
+        problems.append(f"{name}: ends at t = {t[-1]:g} s, not at {what} = {end:g} s: it covers "
+                        f"{t[-1] - t[0]:g} s of the experiment's {stop - start:g} s "
+                        f"({max(round((end - t[-1]) / spacing), 0)} samples missing after it)")
+    gaps = np.flatnonzero(np.diff(t) > spacing + slack)
+    if gaps.size:
+        missing = int(np.sum(np.round(np.diff(t)[gaps] / spacing) - 1))
+        shown = ", ".join(f"{t[i]:g}..{t[i + 1]:g} s" for i in gaps[:3]) + (", ..." if gaps.size > 3 else "")
+        problems.append(f"{name}: {gaps.size} gap{'s' * (gaps.size > 1)} ({shown}), {missing} samples of "
+                        f"{spacing:g} s missing")
+    return problems
+
+
 def _compare_case(case, reference, result, max_error):
     """SignalResults of one case: ``result`` is a run's record, or the message of its FmuError."""
     signals = [name for name in reference if name != "time"]
@@ -253,9 +315,19 @@ def regress(reference="tests/reference", fmu=None, max_error=DEFAULT_MAX_ERROR) 
     folders = sorted(path.parent for path in Path(reference).glob(f"*/{MODEL}_ref.csv"))
     if not folders:
         raise ValueError(f"no reference case (*/{MODEL}_ref.csv) under {reference}")
-    cases = [load_case(folder) for folder in folders]
-    runs = [_run(parameters, M_ext, [name for name in reference if name != "time"], options["StartTime"],
-                 options["StopTime"], options["StepSize"]) for options, parameters, M_ext, reference in cases]
-    results = run_isolated(resolve_fmu(fmu), runs)
-    return [row for folder, (*_, reference), result in zip(folders, cases, results)
-            for row in _compare_case(folder.name, reference, result, max_error)]
+    cases = {folder.name: load_case(folder) for folder in folders}
+    problems = {name: coverage_problems(options, reference, M_ext)
+                for name, (options, _, M_ext, reference) in cases.items()}
+    runnable = [name for name in cases if not problems[name]]
+    runs = [_run(parameters, M_ext, [signal for signal in reference if signal != "time"], options["StartTime"],
+                 options["StopTime"], options["StepSize"])
+            for options, parameters, M_ext, reference in map(cases.get, runnable)]
+    results = dict(zip(runnable, run_isolated(resolve_fmu(fmu), runs))) if runs else {}
+    rows = []
+    for name, (*_, reference) in cases.items():
+        if problems[name]:
+            rows.append(SignalResult(name, "time", math.nan, 0, reference["time"].size, False,
+                                     "reference does not cover the experiment: " + "; ".join(problems[name])))
+        else:
+            rows += _compare_case(name, reference, results[name], max_error)
+    return rows

@@ -11,6 +11,13 @@ import math
 # many samples to resolve them.
 N_HARMONICS = 10
 MIN_STEPS_PER_PERIOD = 2 * N_HARMONICS + 2
+# Most communication steps of one run: its record (time, alpha, M_w, stuck)
+# and the analysis's copies take some 100 bytes a step, 1 GB at this size,
+# on every worker at once.
+MAX_RUN_STEPS = 10_000_000
+# Most runs of a sweep unless forced (--force): some hours on a workstation,
+# and every run is defined in memory before the first starts.
+MAX_RUNS = 100_000
 
 
 def is_int(value):
@@ -61,10 +68,27 @@ class RunSettings:
         require(is_int(self.max_period) and self.max_period >= 1, "run.max_period", "an integer >= 1",
                  self.max_period)
         require(is_int(self.seed) and self.seed >= 0, "run.seed", "an integer >= 0", self.seed)
+        steps = self.periods * self.steps_per_period
+        if steps > MAX_RUN_STEPS:
+            raise ValueError(f"run.periods x run.steps_per_period = {self.periods} x {self.steps_per_period} = "
+                             f"{steps} steps per run, more than the {MAX_RUN_STEPS} a run may take (its record "
+                             "must fit in memory): lower them")
 
     def timing(self, omega):
-        """(transient periods, forcing period T in s, step in s) for forcing at ``omega`` (rad/s)."""
+        """(transient periods, forcing period T in s, step in s) for forcing at ``omega`` (rad/s).
+
+        Raises
+        ------
+        ValueError
+            If the run would take more than MAX_RUN_STEPS steps.
+        """
         period = 2.0 * math.pi / omega
         # The slack keeps a transient of exactly n periods at n despite rounding.
         n_transient = math.ceil(self.t_transient / period - 1e-9)
+        steps = (n_transient + self.periods) * self.steps_per_period
+        if steps > MAX_RUN_STEPS:
+            raise ValueError(f"run.t_transient = {self.t_transient!r} s is {n_transient} forcing periods at "
+                             f"omega = {omega!r} rad/s: with {self.periods} periods of {self.steps_per_period} "
+                             f"steps a run would take {steps:.3g} steps, more than the {MAX_RUN_STEPS} a run may "
+                             "take (its record must fit in memory): shorten t_transient")
         return n_transient, period, period / self.steps_per_period

@@ -46,7 +46,7 @@ import pyarrow.parquet as pq
 from .. import parameters as names
 from ..fmi.default_fmu import resolve_fmu
 from .runs import NUMERIC_READINGS, READINGS, execute, fmu_guid, make_run, run_task, study_client
-from .settings import RunSettings, is_int, require
+from .settings import MAX_RUNS, RunSettings, is_int, require
 
 SPEC_TABLES = ("fixed", "grid", "random", "run", "heatmap")
 
@@ -70,8 +70,8 @@ class Sweep:
     heatmaps: list
 
 
-def load_spec(path, guid):
-    """Parse and check the sweep specification in the TOML file ``path``.
+def load_spec(path, guid, force=False):
+    """Parse and check the sweep specification in the TOML file ``path`` (``force``: see :func:`parse_spec`).
 
     Raises
     ------
@@ -80,13 +80,18 @@ def load_spec(path, guid):
     """
     spec = names.load_toml(path)
     try:
-        return parse_spec(spec, guid)
+        return parse_spec(spec, guid, force)
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
 
 
-def parse_spec(spec, guid):
-    """:class:`Sweep` of a specification already read from TOML (a dict)."""
+def parse_spec(spec, guid, force=False):
+    """:class:`Sweep` of a specification already read from TOML (a dict).
+
+    More than :data:`~phaseplane.studies.settings.MAX_RUNS` runs are refused
+    unless ``force``; a run of more than
+    :data:`~phaseplane.studies.settings.MAX_RUN_STEPS` steps always is.
+    """
     _known_keys(spec, SPEC_TABLES, "top level")
     if ("grid" in spec) == ("random" in spec):
         raise ValueError("give exactly one of the tables [grid] (cartesian product) and [random] (sample)")
@@ -94,7 +99,8 @@ def parse_spec(spec, guid):
     for name, value in fixed.items():
         _number(f"fixed.{name}", value)
     settings = _settings(_table(spec, "run"))
-    points = _grid(_table(spec, "grid")) if "grid" in spec else _random(_table(spec, "random"))
+    limit = math.inf if force else MAX_RUNS
+    points = _grid(_table(spec, "grid"), limit) if "grid" in spec else _random(_table(spec, "random"), limit)
     varied = list(points[0]) if points else []
     both = sorted(set(varied) & set(fixed))
     if both:
@@ -103,6 +109,7 @@ def parse_spec(spec, guid):
     for labels in points:
         try:
             run = make_run({**fixed, **labels}, settings, guid, labels)
+            settings.timing(run.parameters["omega"])  # its size, before anything is run
         except ValueError as e:
             raise ValueError(f"run {labels}: {e}") from None
         runs.setdefault(run.key, run)  # a point given twice is one run
@@ -142,18 +149,27 @@ def _check_name(key, name):
         raise ValueError(f"{key}: {e}") from None
 
 
-def _grid(table):
+def _grid(table, limit):
     if not table:
         raise ValueError("[grid] is empty: give at least one NAME = [values]")
     axes = {}
     for name, value in table.items():
         key = f"grid.{name}"
         _check_name(key, name)
-        axes[name] = _axis(key, value)
+        axes[name] = _axis(key, value, limit)
+    _require_runs(math.prod(map(len, axes.values())), limit, "[grid] is the product of "
+                  + " x ".join(f"{name} {len(values)}" for name, values in axes.items()))
     return [dict(zip(axes, combo)) for combo in itertools.product(*axes.values())]
 
 
-def _axis(key, value):
+def _require_runs(n, limit, what):
+    """ValueError unless a sweep of ``n`` runs is within ``limit`` (MAX_RUNS, or inf when forced)."""
+    if n > limit:
+        raise ValueError(f"{what}: {n} runs, more than the {MAX_RUNS} a sweep runs unless forced "
+                         "(--force, or force=True)")
+
+
+def _axis(key, value, limit):
     """Values of one grid axis: a list, or ``{start, stop, num[, log]}``."""
     if isinstance(value, list):
         if not value:
@@ -167,6 +183,7 @@ def _axis(key, value):
         start, stop = _number(f"{key}.start", value["start"]), _number(f"{key}.stop", value["stop"])
         num = value["num"]
         require(is_int(num) and num >= 1, f"{key}.num", "an integer >= 1", num)
+        _require_runs(num, limit, f"{key}.num = {num}")
         if value.get("log", False):
             require(start > 0 and stop > 0, f"{key}.start/stop", "> 0 for a log range", (start, stop))
             return np.geomspace(start, stop, num).tolist()
@@ -175,9 +192,10 @@ def _axis(key, value):
                      "{start, stop, num[, log]}")
 
 
-def _random(table):
+def _random(table, limit):
     n, seed = table.get("n"), table.get("seed")
     require(is_int(n) and n >= 1, "random.n", "an integer >= 1 (the number of runs)", n)
+    _require_runs(n, limit, f"random.n = {n}")
     require(is_int(seed) and seed >= 0, "random.seed", "an integer >= 0 (required: samples are reproducible)",
              seed)
     ranges = {name: _range(f"random.{name}", name, value)
@@ -312,7 +330,8 @@ def run_sweep(sweep, fmu_path, store, client=None, progress=False, flush_every=5
     return {"executed": len(todo), "skipped": len(sweep.runs) - len(todo), "failed": failed}
 
 
-def sweep(spec, out=None, *, fmu=None, workers=None, scheduler=None, client=None, progress=False) -> pa.Table:
+def sweep(spec, out=None, *, fmu=None, workers=None, scheduler=None, client=None, progress=False,
+          force=False) -> pa.Table:
     """Run a sweep and return all its results.
 
     Parameters
@@ -327,6 +346,8 @@ def sweep(spec, out=None, *, fmu=None, workers=None, scheduler=None, client=None
         on return.
     fmu, workers, scheduler, client, progress
         The FMU and where to run, as for :func:`phaseplane.frequency_response`.
+    force : bool
+        Run more than :data:`~phaseplane.studies.settings.MAX_RUNS` runs.
 
     Returns
     -------
@@ -337,7 +358,7 @@ def sweep(spec, out=None, *, fmu=None, workers=None, scheduler=None, client=None
     """
     path = resolve_fmu(fmu)
     guid = fmu_guid(path)
-    plan = parse_spec(spec, guid) if isinstance(spec, dict) else load_spec(spec, guid)
+    plan = parse_spec(spec, guid, force) if isinstance(spec, dict) else load_spec(spec, guid, force)
     with tempfile.TemporaryDirectory(prefix="phaseplane_sweep_") if out is None else contextlib.nullcontext(out) \
             as directory:
         store = ResultStore(directory, plan.varied)
