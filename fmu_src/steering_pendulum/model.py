@@ -18,7 +18,8 @@ from .parameters import DEFAULTS, INPUTS, OUTPUTS, PARAMETERS, PHASE_LIMIT, SOLV
 
 _SOLVER_CLASSES = {"exact": ExactSolver, "karnopp": KarnoppSolver}
 _REAL_OUTPUTS = tuple(name for name, spec in OUTPUTS.items() if spec.type == "Real")
-_MOTION = ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction")
+# The outputs that need no quadrature: checked finite after every step.
+_MOTION = ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction", "E_kinetic", "E_spring")
 
 # Radians of the fastest mode one step of the exact solver may span: it
 # samples every mode several times per radian to find its events, at about
@@ -27,11 +28,12 @@ _MOTION = ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction")
 MAX_RADIANS_PER_STEP = 2000.0
 # Largest |E_input - (E_kinetic + E_spring - their start) - E_viscous -
 # E_friction| of the exact solver, per joule of its energy scale (see
-# _unbalanced): it closes the balance to rounding, below 1e-14 of it. (The
-# karnopp solver closes it only to its integration error, 1e-8 to 1e-3 as
-# h_karnopp goes from 1e-4 to 1e-2 s: that is the scheme's error, the thing
-# it is kept to measure, and not checked.)
-BALANCE_TOLERANCE = 1e-9
+# _unbalanced): it closes the balance to rounding, below 1e-14 of it, and to
+# some 1e-9 with phases near PHASE_LIMIT. (The karnopp solver closes it only
+# to its integration error, 1e-8 to 1e-3 as h_karnopp goes from 1e-4 to
+# 1e-2 s: that is the scheme's error, the thing it is kept to measure, and
+# not checked.)
+BALANCE_TOLERANCE = 1e-8
 
 
 class StepError(RuntimeError):
@@ -40,7 +42,7 @@ class StepError(RuntimeError):
 
 def _out_of_range(error):
     """What an ArithmeticError or ValueError of the solver's math means for the motion."""
-    return f"the motion leaves the range of floating point ({type(error).__name__}: {error})"
+    return f"the motion leaves the range of floating point ({type(error).__name__} {error})"
 
 
 class Pendulum:
@@ -90,14 +92,13 @@ class Pendulum:
             self.parameters[name] = value
         try:
             self._solver.set_excitation(self.parameters, self.M_ext)
-            moments = [self._solver.output(n) for n in ("M_w", "M_friction")]
+            message = self._not_finite(self._solver, self.time, _MOTION)
         except (ArithmeticError, ValueError) as e:
-            moments = [_out_of_range(e)]
-        if not all(isinstance(m, float) and math.isfinite(m) for m in moments):
+            message = _out_of_range(e)
+        if message:
             self.parameters, self.M_ext, state = before
             self._solver = self._solver_class().from_state(self.parameters, self.M_ext, state)
-            raise ParameterError(f"{name} = {value!r} is not allowed at t = {self.time!r} s: the moments on the "
-                                 f"wheel would not be finite (M_w, M_friction = {', '.join(map(str, moments))})")
+            raise ParameterError(f"{name} = {value!r} is not allowed now: {message}")
 
     def get(self, name):
         """Value of any parameter, input or output by its FMI name."""
@@ -116,7 +117,7 @@ class Pendulum:
             solver = self._new_solver(time)
             message = self._not_finite(solver, time, _REAL_OUTPUTS)
         except (ArithmeticError, ValueError) as e:
-            message = f"at t = {time!r} s {_out_of_range(e)}"
+            message = _out_of_range(e)
         if message:
             raise ParameterError(f"the start values cannot be simulated: {message}")
         self.time, self._solver = time, solver
@@ -183,8 +184,8 @@ class Pendulum:
             last.append((PHASE_LIMIT - abs(p["phi"])) / p["omega"])
             if abs(phase) > PHASE_LIMIT:
                 beyond.append(f"the generator phase omega*t + phi = {phase:.6g} rad")
-        return (f"at t = {t_end!r} s {' and '.join(beyond)}, beyond 2**23 rad, where time and phase are no "
-                f"longer resolved to 1e-9 rad: this case can be simulated up to t = {min(last):.6g} s")
+        return (f"at t = {t_end!r} s {' and '.join(beyond)}, beyond 2**20 rad, where time and phase are no "
+                f"longer resolved to 1e-10 rad: this case can be simulated up to t = {min(last):.6g} s")
 
     def _unresolved(self, before, t):
         """Why the state the step from ``before`` (a solver state) to ``t`` reached is not an answer; None if it is.
@@ -210,8 +211,9 @@ class Pendulum:
         values = [solver.output(name) for name in names]
         if all(map(math.isfinite, values)):
             return None
-        return (f"at t = {t!r} s the motion leaves the range of floating point: "
-                + ", ".join(f"{name} = {value!r}" for name, value in zip(names, values) if not math.isfinite(value)))
+        return (f"at t = {t!r} s the motion leaves the range of floating point ("
+                + ", ".join(f"{name} = {value!r}" for name, value in zip(names, values) if not math.isfinite(value))
+                + ")")
 
     def _unbalanced(self, t, alpha, alpha_dot, E_input, E_viscous, E_friction):
         """Why the energies at time ``t`` in state (alpha, alpha_dot) break the balance; None if they do not."""

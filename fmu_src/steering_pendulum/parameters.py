@@ -16,11 +16,11 @@ class ParameterError(ValueError):
     """A value outside the range the physics allows; the message names both."""
 
 
-# Largest phase, rad, the solvers resolve to 1e-9 rad: the spacing of doubles
-# (ulp) is 2**-29 rad = 1.9e-9 rad just below 2**23, so a phase rounds by at
-# most 9.3e-10 rad. Beyond it sin(omega*t + phi) loses the digits the solver
-# needs.
-PHASE_LIMIT = 2.0 ** 23
+# Largest phase, rad, the solvers resolve to 1e-10 rad: the spacing of
+# doubles (ulp) is 2**-32 rad just below 2**20, so a phase rounds by at most
+# 1.2e-10 rad, and the energy balance stays well inside the 1e-8 the model
+# checks. Beyond it sin(omega*t + phi) loses the digits the solver needs.
+PHASE_LIMIT = 2.0 ** 20
 
 
 @dataclass(frozen=True)
@@ -130,10 +130,10 @@ PARAMETERS = {v.name: v for v in (
        variability="tunable"),
     _p("omega", 1.0, "rad/s", "angular frequency of the built-in generator", "Omega",
        minimum=0.0, maximum=PHASE_LIMIT, variability="tunable",
-       reason="beyond 2**23 rad/s the phase omega*t is not resolved to 1e-9 rad even for the first second"),
+       reason="beyond 2**20 rad/s the phase omega*t is not resolved to 1e-10 rad even for the first second"),
     _p("phi", 0.0, "rad", "phase of the built-in generator at t = 0", minimum=-PHASE_LIMIT,
        maximum=PHASE_LIMIT, variability="tunable",
-       reason="beyond 2**23 rad sin(omega*t + phi) is not resolved to 1e-9 rad: give phi modulo 2*pi"),
+       reason="beyond 2**20 rad sin(omega*t + phi) is not resolved to 1e-10 rad: give phi modulo 2*pi"),
     _p("luz_gen", 0.0, "N.m", "freeplay (dead zone) of the built-in generator", "Luz_gen",
        minimum=0.0, variability="tunable"),
     _p("solver", 0, None, "solver: 0 exact (events located in time), 1 karnopp (paper's hard zeroing)",

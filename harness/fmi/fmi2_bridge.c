@@ -235,6 +235,9 @@ static const char *ensure_python(void)
             PyConfig_InitPythonConfig(&config);
             config.install_signal_handlers = 0; /* the host's signals stay the host's */
             config.parse_argv = 0;
+            /* The model needs the standard library only (pythonfmu comes in
+             * resources/): no site-packages and their .pth hooks in the host. */
+            config.site_import = 0;
             status = Py_InitializeFromConfig(&config);
             PyConfig_Clear(&config);
             if (PyStatus_Exception(status))

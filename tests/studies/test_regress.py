@@ -1,6 +1,7 @@
 """``phaseplane regress`` on the committed references in tests/reference."""
 
 import filecmp
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -108,3 +109,52 @@ def test_a_malformed_case_exits_2(capsys, fmu_path, tmp_path):
     code, out = regress(capsys, fmu_path, tmp_path)
     assert code == 2
     assert "StopTime, soon" in out.err
+
+
+def _reference_copy(tmp_path):
+    copy = tmp_path / "reference"
+    shutil.copytree(REFERENCE, copy)
+    return copy
+
+
+def _edit_rows(path, keep):
+    """Rewrite the CSV at ``path`` with its data rows ``keep(rows)``; return the times kept."""
+    header, *rows = path.read_text().splitlines(keepends=True)
+    rows = keep(rows)
+    path.write_text(header + "".join(rows))
+    return [float(row.split(",")[0]) for row in rows]
+
+
+def test_a_reference_cut_to_a_twentieth_of_its_rows_fails_naming_the_case(capsys, fmu_path, tmp_path):
+    reference = _reference_copy(tmp_path)
+    times = _edit_rows(reference / "variant1_free" / f"{MODEL}_ref.csv", lambda rows: rows[:len(rows) // 20])
+    code, out = regress(capsys, fmu_path, reference)
+    assert code == 1
+    rows = _rows(out.out)
+    assert {key for key, line in rows.items() if "FAIL" in line} == {("variant1_free", "time")}
+    missing = round((20.0 - times[-1]) / 0.01)  # the .opt: StopTime 20 s, StepSize 10 ms
+    assert (f"ends at t = {times[-1]:g} s, not at StopTime = 20 s: it covers {times[-1]:g} s of the experiment's "
+            f"20 s ({missing} samples missing after it)") in rows["variant1_free", "time"]
+
+
+def test_a_gap_in_a_reference_or_a_cut_input_fails(capsys, fmu_path, tmp_path):
+    reference = _reference_copy(tmp_path)
+    times = _edit_rows(reference / "variant2_free" / f"{MODEL}_ref.csv", lambda rows: rows[:500] + rows[650:])
+    inputs = _edit_rows(reference / "variant4_M_ext" / f"{MODEL}_in.csv", lambda rows: rows[:1000])
+    code, out = regress(capsys, fmu_path, reference)
+    assert code == 1
+    rows = _rows(out.out)
+    assert {key for key, line in rows.items() if "FAIL" in line} == {("variant2_free", "time"),
+                                                                     ("variant4_M_ext", "time")}
+    assert f"1 gap ({times[499]:g}..{times[500]:g} s), 150 samples of 0.01 s missing" in rows["variant2_free", "time"]
+    assert (f"{MODEL}_in.csv: ends at t = {inputs[-1]:g} s, not at the last step's start, StopTime - StepSize = "
+            f"19.99 s") in rows["variant4_M_ext", "time"]
+
+
+def test_a_reference_sampled_every_few_steps_covers_its_experiment(capsys, fmu_path, tmp_path):
+    """Every 10th sample (0.1 s at StepSize 0.01 s) from 0 to 20 s: even, whole steps, complete."""
+    reference = _reference_copy(tmp_path)
+    _edit_rows(reference / "variant3_forced" / f"{MODEL}_ref.csv", lambda rows: rows[::10])
+    code, out = regress(capsys, fmu_path, reference)
+    assert code == 0, out.out
+    assert _rows(out.out)["variant3_forced", "alpha"].split()[3] == "0/2001"
