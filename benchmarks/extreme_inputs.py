@@ -26,7 +26,7 @@ ENERGIES = ("E_input", "E_kinetic", "E_spring", "E_viscous", "E_friction")
 CASES = [
     ("phi = 1e300", {"phi": 1e300}, 1e-3, 10, None, 0.0),
     ("phi = 1e16", {"phi": 1e16}, 1e-3, 100, None, 0.0),
-    ("phi = 8e6 (below 2**23)", {"phi": 8e6}, 1e-3, 1000, None, 0.0),
+    ("phi = 1e6 (below 2**20)", {"phi": 1e6}, 1e-3, 1000, None, 0.0),
     ("omega = 1e9", {"omega": 1e9}, 1e-3, 10, None, 0.0),
     ("omega = 1e300", {"omega": 1e300}, 1e-3, 10, None, 0.0),
     ("omega = 1e6, 1 ms steps to 10 s", {"omega": 1e6}, 1e-3, 10_000, None, 0.0),
@@ -46,16 +46,18 @@ CASES = [
     ("J = 1e-300", {"J": 1e-300}, 1e-3, 10, None, 0.0),
     ("J = 1e300", {"J": 1e300}, 1e-3, 1000, None, 0.0),
     ("k = 1e300", {"k": 1e300}, 1e-3, 10, None, 0.0),
-    ("mu = 1e6 (mu/J = 2e6 1/s)", {"mu": 1e6}, 1e-3, 100, None, 0.0),
+    ("mu = 1e6 (mu/J = 2e6 1/s)", {"mu": 1e6}, 1e-3, 1000, None, 0.0),
     ("alpha_start = 1e300", {"alpha_start": 1e300}, 1e-3, 10, None, 0.0),
     ("alpha_start = 1e150", {"alpha_start": 1e150}, 1e-3, 10, None, 0.0),
     ("alpha_dot_start = 1e160", {"alpha_dot_start": 1e160}, 1e-3, 10, None, 0.0),
     ("start time 1e9 s", {}, 1e-3, 10, None, 1e9),
     ("start time 1e5 s", {}, 1e-3, 1000, None, 1e5),
+    ("start time 5e4 s", {}, 1e-3, 1000, None, 5e4),
+    ("doStep after fmi2Terminate", {}, 1e-3, 1, None, 0.0),
 ]
 
 
-def run_case(runner, parameters, step, n, M_ext, t0):
+def run_case(runner, parameters, step, n, M_ext, t0, terminated=False):
     """(outcome, message, residual, worst step s) of one case."""
     try:
         runner.start({**parameters, **({} if M_ext is None else {"M_ext": M_ext})}, start_time=t0)
@@ -63,6 +65,8 @@ def run_case(runner, parameters, step, n, M_ext, t0):
         where = "setting" if e.function.startswith("fmi2Set") else "initialization"
         return f"refused at {where} ({e.function}, status {e.status})", _message(runner), None, 0.0
     fmu, variables = runner.fmu, runner.variables
+    if terminated:
+        fmu.terminate()
     vrs = [variables[name].valueReference for name in ENERGIES]
     rows, worst, t = [fmu.getReal(vrs)], 0.0, t0
     for _ in range(n):
@@ -102,7 +106,8 @@ def main():
         for label, parameters, step, n, M_ext, t0 in CASES:
             with FmuRunner(fmu) as runner:
                 del runner.log[:]
-                outcome, message, residual, worst = run_case(runner, parameters, step, n, M_ext, t0)
+                outcome, message, residual, worst = run_case(runner, parameters, step, n, M_ext, t0,
+                                                             terminated="fmi2Terminate" in label)
             slowest = max(slowest, worst)
             shown = "" if residual is None else f"{residual:.1e}"
             print(f"| {label} | {outcome} | {shown} | {worst:.3f} | {message} |", flush=True)

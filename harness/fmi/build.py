@@ -333,10 +333,16 @@ its breakaway threshold is max(M_TS0, M_TK0), the exact (Filippov) solution when
 Solver 1 (<code>karnopp</code>) is the paper's Simulink scheme: a fixed internal step
 <code>h_karnopp</code>, with |alpha_dot| &lt;= epsilon treated as stuck and the velocity reset
 ("hard zeroing").</p>
-<p>A bad parameter or input value makes fmi2SetReal / fmi2SetInteger fail (pythonfmu reports
-fmi2Fatal) with a log message that names the variable and its allowed range; a step that cannot be
-taken (step size &lt;= 0, not finite, not at the FMU's time) returns fmi2Discard with a message.
-FMU state get/set and serialisation are supported.</p>
+<p>A bad parameter or input value makes fmi2SetReal / fmi2SetInteger fail with fmi2Error and a log
+message that names the variable and its allowed range (the bounds of omega and phi, 2^20, are where
+the phase omega*t + phi stops being resolved to 1e-10 rad). A step that cannot be taken, or whose
+answer the solver cannot resolve, returns fmi2Discard with the reason in the log and leaves the FMU
+where the step began: step size &lt;= 0, not finite or not at the FMU's time; more than 2000 rad of
+the fastest mode max(omega, sqrt(k/J), mu/J), more than 1000 events (exact solver) or 40000 internal
+steps (karnopp) in one step, so that no step takes much more than a second; phases beyond 2^20
+rad; a motion that leaves floating point; an energy balance not closed to 1e-8. fmi2DoStep after
+fmi2Terminate is an error. Warnings and errors reach the host's logger whatever loggingOn says;
+loggingOn switches the debug messages. FMU state get/set and serialisation are supported.</p>
 <h2>Variables</h2>
 <table>
 <tr><th>Variable</th><th>Start</th><th>Unit</th><th>Causality</th><th>Variability</th>

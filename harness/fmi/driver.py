@@ -110,7 +110,8 @@ class FmuRunner:
         fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzip_dir,
                         modelIdentifier=identifier, instanceName=instance_name or identifier)
         self._callbacks = self._make_callbacks()
-        # Without loggingOn pythonfmu's logger drops every message.
+        # The FMU's own binary logs its errors whatever loggingOn says; pythonfmu's
+        # (where the build kept it) drops every message without it.
         fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.fmu = fmu
 
