@@ -50,14 +50,15 @@ _incref.restype = None
 
 
 class HostError(RuntimeError):
-    """An error already logged for the host; pythonfmu reports it as fmi2Fatal."""
+    """An error already logged for the host: fmi2Error from the bridge, fmi2Fatal from pythonfmu's binary."""
 
 
 def _entry_point(method):
     """Turn any unexpected exception of an FMI entry point into a logged HostError.
 
-    An exception that reaches pythonfmu unlogged would give the host a bare
-    fmi2Fatal (and, see above, a crash on the next call).
+    An exception that reached the binary unlogged would give the host only
+    its type and text (pythonfmu's binary: a bare fmi2Fatal and, see above,
+    a crash on the next call).
     """
     @functools.wraps(method)
     def guarded(self, *args):
