@@ -18,8 +18,8 @@ from .parameters import DEFAULTS, INPUTS, OUTPUTS, PARAMETERS, PHASE_LIMIT, SOLV
 
 _SOLVER_CLASSES = {"exact": ExactSolver, "karnopp": KarnoppSolver}
 _REAL_OUTPUTS = tuple(name for name, spec in OUTPUTS.items() if spec.type == "Real")
-# The outputs that need no quadrature: checked finite after every step.
-_MOTION = ("alpha", "alpha_dot", "M_w", "M_spring", "M_friction", "E_kinetic", "E_spring")
+# Checked finite when a tunable parameter or the input changes mid-run.
+_MOTION_AND_MOMENTS = ("M_w", "M_friction", "alpha", "alpha_dot", "M_spring", "E_kinetic", "E_spring")
 
 # Radians of the fastest mode one step of the exact solver may span: it
 # samples every mode several times per radian to find its events, at about
@@ -58,6 +58,8 @@ class Pendulum:
         self.M_ext = INPUTS["M_ext"].start
         self.time = 0.0
         self._solver = None
+        self._solver_state = None  # the solver's get_state() as the last step left it, if still so
+        self._bounds = None  # (fastest rate 1/s, forced, exact solver) of the parameters, if known
 
     @property
     def initialized(self):
@@ -76,6 +78,7 @@ class Pendulum:
                                      f"{', '.join(n for n, s in PARAMETERS.items() if s.variability == 'tunable')}")
         else:
             raise ParameterError(f"unknown variable {name!r}")
+        self._bounds = None
         if self.initialized:
             self._set_excitation(name, value)
         elif name in INPUTS:
@@ -90,14 +93,15 @@ class Pendulum:
             self.M_ext = value
         else:
             self.parameters[name] = value
+        self._solver_state = None
         try:
             self._solver.set_excitation(self.parameters, self.M_ext)
-            message = self._not_finite(self._solver, self.time, _MOTION)
+            message = self._not_finite(self._solver, self.time, _MOTION_AND_MOMENTS)
         except (ArithmeticError, ValueError) as e:
             message = _out_of_range(e)
         if message:
             self.parameters, self.M_ext, state = before
-            self._solver = self._solver_class().from_state(self.parameters, self.M_ext, state)
+            self._restore(state)
             raise ParameterError(f"{name} = {value!r} is not allowed now: {message}")
 
     def get(self, name):
@@ -120,7 +124,7 @@ class Pendulum:
             message = _out_of_range(e)
         if message:
             raise ParameterError(f"the start values cannot be simulated: {message}")
-        self.time, self._solver = time, solver
+        self.time, self._solver, self._solver_state = time, solver, None
 
     def do_step(self, current_time, step_size):
         """Advance from ``current_time`` to ``current_time + step_size`` (s).
@@ -141,54 +145,61 @@ class Pendulum:
         message = self._too_much(step_size, t_end)
         if message:
             raise StepError(message)
-        before = self._solver.get_state()
+        before = self._solver_state or self._solver.get_state()
         try:
-            message = self._solver.advance(t_end) or self._unresolved(before, t_end)
+            message = self._solver.advance(t_end)
+            after = self._solver.get_state()
+            message = message or self._unresolved(before, after, t_end)
         except (ArithmeticError, ValueError) as e:
             message = f"in the step to t = {t_end!r} s {_out_of_range(e)}"
         if message:
-            self._solver = self._solver_class().from_state(self.parameters, self.M_ext, before)
+            self._restore(before)
             raise StepError(message)
-        self.time = t_end
+        self.time, self._solver_state = t_end, after
+
+    def _restore(self, solver_state):
+        self._solver = self._solver_class().from_state(self.parameters, self.M_ext, solver_state)
+        self._solver_state = solver_state
 
     # --- what a step may ask, and what it must give --------------------------
 
-    def _forced(self):
-        p = self.parameters
-        return p["omega"] > 0.0 and p["M_w0"] != 0.0 and p["luz_gen"] < abs(p["M_w0"])
-
-    def _fastest_rate(self):
-        """The fastest rate of the motion, 1/s: the forcing's omega, the spring's sqrt(k/J), the damping's mu/J."""
-        p = self.parameters
-        return max(p["omega"] if self._forced() else 0.0, math.sqrt(p["k"] / p["J"]), p["mu"] / p["J"])
+    def _step_bounds(self):
+        """(rate 1/s, forced, exact): the fastest rate of the motion, max(omega of a forcing, sqrt(k/J),
+        mu/J), whether the generator acts, whether the solver is the exact one."""
+        if self._bounds is None:
+            p = self.parameters
+            forced = p["omega"] > 0.0 and p["M_w0"] != 0.0 and p["luz_gen"] < abs(p["M_w0"])
+            rate = max(p["omega"] if forced else 0.0, math.sqrt(p["k"] / p["J"]), p["mu"] / p["J"])
+            self._bounds = rate, forced, SOLVERS[p["solver"]] == "exact"
+        return self._bounds
 
     def _too_much(self, step_size, t_end):
         """Why the step to ``t_end`` is more than the solver can answer right or in time; None if it is not."""
         p = self.parameters
-        rate = self._fastest_rate()
-        if SOLVERS[p["solver"]] == "exact" and rate * step_size > MAX_RADIANS_PER_STEP:
+        rate, forced, exact = self._step_bounds()
+        if exact and rate * step_size > MAX_RADIANS_PER_STEP:
             return (f"a step of {step_size!r} s spans {rate * step_size:.6g} rad of the fastest mode "
                     f"(max(omega, sqrt(k/J), mu/J) = {rate:.6g} 1/s), more than the {MAX_RADIANS_PER_STEP:g} rad "
                     f"one step can follow: take communication steps <= {MAX_RADIANS_PER_STEP / rate:.6g} s")
         # Time itself is resolved to its ulp: the modes' phases rate*t and the
         # generator's omega*t + phi must stay below PHASE_LIMIT.
         turned = rate * abs(t_end)
-        phase = p["omega"] * t_end + p["phi"] if self._forced() else 0.0
+        phase = p["omega"] * t_end + p["phi"] if forced else 0.0
         if turned <= PHASE_LIMIT and abs(phase) <= PHASE_LIMIT:
             return None
         beyond, last = [], [PHASE_LIMIT / rate]
         if turned > PHASE_LIMIT:
             beyond.append(f"the fastest mode (rate max(omega, sqrt(k/J), mu/J) = {rate:.6g} 1/s) has turned "
                           f"{turned:.6g} rad")
-        if self._forced():
+        if forced:
             last.append((PHASE_LIMIT - abs(p["phi"])) / p["omega"])
             if abs(phase) > PHASE_LIMIT:
                 beyond.append(f"the generator phase omega*t + phi = {phase:.6g} rad")
         return (f"at t = {t_end!r} s {' and '.join(beyond)}, beyond 2**20 rad, where time and phase are no "
                 f"longer resolved to 1e-10 rad: this case can be simulated up to t = {min(last):.6g} s")
 
-    def _unresolved(self, before, t):
-        """Why the state the step from ``before`` (a solver state) to ``t`` reached is not an answer; None if it is.
+    def _unresolved(self, before, after, t):
+        """Why the step from solver state ``before`` to ``after``, at time ``t``, is not an answer; None if it is.
 
         The motion must be finite at ``t``, and the energy balance close to
         rounding where the exact solver last integrated the energies: at the
@@ -197,13 +208,26 @@ class Pendulum:
         balance is cumulative, so a break shows at the segment's end). This
         costs no quadrature beyond the solver's own.
         """
-        message = self._not_finite(self._solver, t, _MOTION)
-        if message or SOLVERS[self.parameters["solver"]] != "exact":
+        message = self._motion_not_finite(t)
+        if message or not self._step_bounds()[2] or after["t_a"] == before["t_a"]:
             return message
-        state = self._solver.get_state()
-        if state["t_a"] == before["t_a"]:
+        return self._unbalanced(after["t_a"], after["alpha_a"], after["alpha_dot_a"], *after["E_a"])
+
+    def _motion_not_finite(self, t):
+        """Why the motion at time ``t`` is not finite; None if it is.
+
+        alpha, alpha_dot and the kinetic and spring energies (those need no
+        quadrature; with k >= 0 a finite k*luz**2 makes the spring moment
+        k*luz finite too), after every step: checked in place, it costs two
+        output lookups.
+        """
+        p, solver = self.parameters, self._solver
+        alpha, alpha_dot = solver.output("alpha"), solver.output("alpha_dot")
+        spring = luz(alpha, p["alpha_0"])
+        if math.isfinite(alpha) and math.isfinite(p["J"] * alpha_dot * alpha_dot) \
+                and math.isfinite(p["k"] * spring * spring):
             return None
-        return self._unbalanced(state["t_a"], state["alpha_a"], state["alpha_dot_a"], *state["E_a"])
+        return self._not_finite(solver, t, ("alpha", "alpha_dot", "E_kinetic", "E_spring"))
 
     @staticmethod
     def _not_finite(solver, t, names):
@@ -248,9 +272,12 @@ class Pendulum:
         self.parameters = dict(state["parameters"])
         self.M_ext = state["M_ext"]
         self.time = state["time"]
+        self._bounds = None
         solver = state["solver"]
-        self._solver = None if solver is None else self._solver_class().from_state(
-            self.parameters, self.M_ext, solver)
+        if solver is None:
+            self._solver = self._solver_state = None
+        else:
+            self._restore(solver)
 
     def _solver_class(self):
         return _SOLVER_CLASSES[SOLVERS[self.parameters["solver"]]]

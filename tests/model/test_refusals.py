@@ -121,7 +121,7 @@ def test_input_that_would_overflow_the_moment_is_refused_and_changes_nothing():
     model = started({"M_TS0": 1.7e308, "M_w0": 1.7e308, "omega": 0.0, "phi": math.pi / 2})
     model.do_step(0.0, 1e-3)
     before = model.get_state()
-    with pytest.raises(ParameterError, match=r"M_ext = 1\.7e\+308 is not allowed now: at t = 0.001 s .* M_w = inf"):
+    with pytest.raises(ParameterError, match=r"M_ext = 1\.7e\+308 is not allowed now: at t = 0.001 s .*\(M_w = inf"):
         model.set("M_ext", 1.7e308)
     assert model.get_state() == before and model.get("M_ext") == 0.0 and model.get("M_w") == 1.7e308
 
