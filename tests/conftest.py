@@ -1,5 +1,9 @@
-"""Fixtures shared by the test suite: the FMU, built once per session, and a driver on it."""
+"""Fixtures shared by the test suite: the FMU, built once per session, a driver on it, its
+extracted files and the C host of tests/hosts."""
 
+import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -24,3 +28,29 @@ def runner(fmu_path):
     """A fresh FmuRunner (one FMU instance) on the session's FMU."""
     with FmuRunner(fmu_path) as fmu_runner:
         yield fmu_runner
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmu_path, tmp_path_factory):
+    """The session's FMU extracted into a directory of its own."""
+    from fmpy import extract
+    return Path(extract(str(fmu_path), str(tmp_path_factory.mktemp("unzipped"))))
+
+
+@pytest.fixture(scope="session")
+def c_host(tmp_path_factory):
+    """tests/hosts/c_host.c compiled (skips without a C compiler)."""
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path_factory.mktemp("c_host") / "c_host"
+    source = Path(__file__).parent / "hosts" / "c_host.c"
+    subprocess.run([compiler, "-O2", "-Wall", "-Werror", "-o", str(exe), str(source)], check=True)
+    return exe
+
+
+@pytest.fixture(scope="session")
+def host_env():
+    """This process's environment without what would help a host find Python (the FMU must by itself)."""
+    return {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH",
+                                                             "LD_LIBRARY_PATH")}

@@ -722,15 +722,6 @@ FMI2_EXPORT fmi2Status fmi2CancelStep(fmi2Component component)
     END
 }
 
-FMI2_EXPORT fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
-{
-    BEGIN("fmi2GetStatus")
-    (void)s;
-    (void)value;
-    status = fmi2Discard; /* fmi2DoStepStatus is for asynchronous steps only */
-    END
-}
-
 FMI2_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value)
 {
     BEGIN("fmi2GetRealStatus")
@@ -739,15 +730,6 @@ FMI2_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2Stat
         *value = c->last_successful_time;
         status = fmi2OK;
     }
-    END
-}
-
-FMI2_EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value)
-{
-    BEGIN("fmi2GetIntegerStatus")
-    (void)s;
-    (void)value;
-    status = fmi2Discard;
     END
 }
 
@@ -762,14 +744,19 @@ FMI2_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2S
     END
 }
 
-FMI2_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value)
-{
-    BEGIN("fmi2GetStringStatus")
-    (void)s;
-    (void)value;
-    status = fmi2Discard;
-    END
-}
+/* The statuses of asynchronous steps (fmi2DoStepStatus, fmi2PendingStatus):
+ * the FMU steps synchronously, so there are none to give. */
+#define NO_STATUS(function, Type)                                                                 \
+    FMI2_EXPORT fmi2Status function(fmi2Component component, const fmi2StatusKind s, Type *value) \
+    {                                                                                             \
+        (void)s;                                                                                  \
+        (void)value;                                                                              \
+        return component ? fmi2Discard : fmi2Error;                                               \
+    }
+
+NO_STATUS(fmi2GetStatus, fmi2Status)
+NO_STATUS(fmi2GetIntegerStatus, fmi2Integer)
+NO_STATUS(fmi2GetStringStatus, fmi2String)
 
 /* Declared by canInterpolateInputs = false, maxOutputDerivativeOrder = 0 and
  * providesDirectionalDerivative = false: a host that calls them anyway is told so. */

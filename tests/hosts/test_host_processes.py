@@ -9,14 +9,13 @@ for invalid reads and writes.
 """
 
 import concurrent.futures
-import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 
 from phaseplane.fmi import build as build_fmu
 
@@ -24,30 +23,10 @@ HERE = Path(__file__).parent
 PROCESSES = 200
 
 
-@pytest.fixture(scope="module")
-def unzipped(fmu_path, tmp_path_factory):
-    return Path(extract(str(fmu_path), str(tmp_path_factory.mktemp("unzipped"))))
-
-
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory):
-    compiler = shutil.which(os.environ.get("CC", "cc"))
-    if compiler is None:
-        pytest.skip("no C compiler")
-    exe = tmp_path_factory.mktemp("c_host") / "c_host"
-    subprocess.run([compiler, "-O2", "-Wall", "-Werror", "-o", str(exe), str(HERE / "c_host.c")], check=True)
-    return exe
-
-
 def _arguments(unzipped):
     md = read_model_description(str(unzipped))
     alpha = next(v.valueReference for v in md.modelVariables if v.name == "alpha")
     return str(unzipped / build_fmu.LINUX_BINARY), md.guid, (unzipped / "resources").as_uri(), alpha
-
-
-def _clean_env():
-    return {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH",
-                                                             "LD_LIBRARY_PATH")}
 
 
 def _commands(host, c_host, unzipped):
@@ -69,11 +48,10 @@ def _consecutive(command, env):
     return failures, done.stdout
 
 
-def test_consecutive_host_processes_all_exit_0(unzipped, c_host):
+def test_consecutive_host_processes_all_exit_0(unzipped, c_host, host_env):
     # The two hosts' sequences side by side, each on a core of its own.
-    env = _clean_env()
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        futures = {host: pool.submit(_consecutive, _commands(host, c_host, unzipped), env) for host in ("python", "c")}
+        futures = {host: pool.submit(_consecutive, _commands(host, c_host, unzipped), host_env) for host in ("python", "c")}
     for host, future in futures.items():
         failures, stdout = future.result()
         assert not failures, f"{host} host: {len(failures)} of {PROCESSES} processes failed, e.g. {failures[:3]}"
@@ -83,9 +61,9 @@ def test_consecutive_host_processes_all_exit_0(unzipped, c_host):
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_valgrind_finds_no_memory_error_in_the_c_host(unzipped, c_host):
+def test_valgrind_finds_no_memory_error_in_the_c_host(unzipped, c_host, host_env):
     done = subprocess.run(["valgrind", "--error-exitcode=99", "--errors-for-leak-kinds=none",
-                           *_commands("c", c_host, unzipped)], env=_clean_env(), capture_output=True, text=True,
+                           *_commands("c", c_host, unzipped)], env=host_env, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
