@@ -4,8 +4,9 @@ pythonfmu's own binary finalizes Python from an exit handler after the C++
 runtime has freed memory it then reads; whether that aborts the host
 ("corrupted double-linked list", exit 134) depends on the memory layout, so
 one clean exit proves nothing: 200 consecutive processes of each host must
-all exit 0. valgrind, where installed, checks the C host's whole life cycle
-for invalid reads and writes.
+all exit 0. valgrind, where installed, checks a whole life cycle in each host
+for invalid reads and writes (which it finds at every exit with pythonfmu's
+binary).
 """
 
 import concurrent.futures
@@ -61,9 +62,12 @@ def test_consecutive_host_processes_all_exit_0(unzipped, c_host, host_env):
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_valgrind_finds_no_memory_error_in_the_c_host(unzipped, c_host, host_env):
+@pytest.mark.parametrize("host", ["python", "c"])
+def test_valgrind_finds_no_memory_error_in_a_host_life_cycle(unzipped, c_host, host_env, host):
+    """Load, run, unload and exit: pythonfmu's binary gives an invalid read in finalizePythonInterpreter
+    at every exit of either host."""
     done = subprocess.run(["valgrind", "--error-exitcode=99", "--errors-for-leak-kinds=none",
-                           *_commands("c", c_host, unzipped)], env=host_env, capture_output=True, text=True,
+                           *_commands(host, c_host, unzipped)], env=host_env, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
