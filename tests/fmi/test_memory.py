@@ -37,7 +37,8 @@ def test_a_thousand_instances_are_created_and_freed(fmu_path):
     per_instance = (rss[1000] - rss[100]) / 900
     print(f"\n1000 instances: RSS {rss[100] / MB:.1f} MB after 100, {rss[1000] / MB:.1f} MB after 1000 "
           f"({per_instance / 1e3:.1f} kB per instance)")
-    # Known, outside this project: pythonfmu 0.7 executes the FMU's class
-    # statement anew for every fmi2Instantiate and never releases the class
-    # (~35 kB each). The bound catches anything worse, e.g. a leaked model.
-    assert per_instance < 64e3
+    # pythonfmu's own binary executed the FMU's class statement anew for every
+    # fmi2Instantiate and never released the class (~35 kB each); the FMU's
+    # bridge imports its module once (0.5 kB each measured). The bound catches
+    # a leaked instance (a slave with its variables and model: tens of kB).
+    assert per_instance < 8e3
