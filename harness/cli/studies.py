@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from . import UsageError, add_dask_options, add_fmu_option, add_model_options, model_values
-from ..studies.settings import RunSettings
+from ..studies.settings import MAX_RUNS, RunSettings
 
 
 def register(subparsers):
@@ -72,6 +72,8 @@ def _register_sweep(subparsers):
     parser.add_argument("--out", required=True, metavar="DIR", help="directory of results and plots")
     parser.add_argument("--retry-failed", action="store_true",
                         help="run again the runs that failed before in DIR (by default they count as done)")
+    parser.add_argument("--force", action="store_true",
+                        help=f"run a sweep of more than {MAX_RUNS} runs")
     add_fmu_option(parser)
     add_dask_options(parser)
     parser.set_defaults(func=_sweep)
@@ -85,7 +87,7 @@ def _sweep(args):
     from ..studies.sweep import ResultStore, load_spec, run_sweep
 
     path = resolve_fmu(args.fmu)
-    plan = load_spec(args.spec, fmu_guid(path))
+    plan = load_spec(args.spec, fmu_guid(path), args.force)
     out = Path(args.out)
     store = ResultStore(out, plan.varied)
     # The store first: a second sweep on the same DIR is refused before a cluster starts.
