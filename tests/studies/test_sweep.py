@@ -13,6 +13,7 @@ import pytest
 from store_checks import same, stored_rows
 
 from phaseplane import cli
+from phaseplane.model.karnopp import MAX_STEPS
 from phaseplane.studies import sweep
 from phaseplane.studies.cluster import dask_client
 from phaseplane.studies.runners import fmu_guid
@@ -251,7 +252,8 @@ def test_a_refused_step_is_recorded_and_the_rest_go_on(fmu_path, guid, tmp_path,
     assert "3 runs done, 0 already" in printed and "1 failed" in printed and "--retry-failed" in printed
     rows = {row["h_karnopp"]: row for row in stored_rows(out).values()}
     refused = rows[1e-9]
-    assert "discard" in refused["error"] and "more than 10000000 internal steps of h_karnopp = 1e-09 s" in refused["error"]
+    assert "discard" in refused["error"]
+    assert f"more than {MAX_STEPS} internal steps of h_karnopp = 1e-09 s" in refused["error"]
     assert math.isnan(refused["amplitude"]) and refused["map_period"] is None
     # The other runs are what they are alone: the refusal left nothing behind in the FMU instance.
     for h in (1e-3, 5e-4):
