@@ -16,6 +16,7 @@ with the same defaults, returning data instead of writing files):
 - :func:`sweep`, :func:`frequency_response`, :func:`orbit_diagram`: studies
   of many runs on Dask -> pyarrow Tables;
 - :func:`identify`: the model's parameters from a record;
+- :func:`diagnose`: whether a record shows freeplay and dry friction;
 - :func:`regress`: the FMU against reference results;
 - :func:`build_fmu`, :func:`default_fmu`: the FMU itself.
 
@@ -39,6 +40,7 @@ _API = {
     "frequency_response": "studies.freqresp",
     "orbit_diagram": "studies.orbit",
     "identify": "identification.estimate",
+    "diagnose": "identification.diagnose",
     "regress": "studies.regress",
     "RunSettings": "studies.settings",
     "read_record": "records",

@@ -4,7 +4,8 @@
 instants (where ``|M_w0*sin| = luz_gen``) the generator is
 ``A*sin(omega*t + phi) + C`` with constant ``A`` and ``C``: a *piece*. The
 exact solver treats each switching instant as an event, so the generator is
-followed exactly inside a communication step.
+followed exactly inside a communication step. Plain functions on floats, like
+the rest of the solver (see ``exact.py``).
 """
 
 import math
@@ -36,12 +37,15 @@ def piece(t, M_w0, omega, phi, luz_gen):
     if luz_gen >= abs(M_w0):
         return 0.0, 0.0, math.inf
     theta = omega * t + phi
-    u = math.fmod(theta, _TWO_PI) % _TWO_PI
+    u = theta % _TWO_PI
     c = math.asin(luz_gen / abs(M_w0))
     # Ahead by a few ulps of theta: an anchor placed on a switching instant by
     # rounding sits just before it and must not find it again.
     ahead = u + 64.0 * 2.2e-16 * max(1.0, abs(theta))
-    nxt = next((b for b in (c, math.pi - c, math.pi + c, _TWO_PI - c) if b > ahead), _TWO_PI + c)
+    nxt = _TWO_PI + c
+    for b in (_TWO_PI - c, math.pi + c, math.pi - c, c):  # the first switching phase ahead
+        if b > ahead:
+            nxt = b
     t_next = t + (nxt - u) / omega
     middle = M_w0 * math.sin(theta + 0.5 * (nxt - u))
     if middle > luz_gen:

@@ -13,7 +13,7 @@ import importlib
 import sys
 
 # Modules providing subcommands, in the order --help lists them.
-COMMAND_MODULES = ("experiments", "regress", "studies", "identify", "build")
+COMMAND_MODULES = ("experiments", "regress", "studies", "identify", "diagnose", "build")
 
 
 class UsageError(ValueError):

@@ -3,44 +3,56 @@
 import json
 
 
+def add_record_options(parser):
+    """The record file and its columns, --json, --plot, --seed, --workers and --no-progress (identify, diagnose)."""
+    parser.add_argument("record", help="CSV file with a header line of column names")
+    parser.add_argument("--time-column", default="time", help="time column, s (default: time)")
+    parser.add_argument("--input-column", default="M_w", help="moment column, N.m (default: M_w)")
+    parser.add_argument("--output-column", default="alpha", help="angle column, rad (default: alpha)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--plot", metavar="FILE", help="PNG of the record against the fitted model(s)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the global stage (default 0)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes for the simulations (default 1; more pay on long records only)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (stderr)")
+
+
+def read_columns(args):
+    """(t, M, alpha) of the record the arguments name."""
+    from ..records import read_record
+
+    return read_record(args.record, [args.time_column, args.input_column, args.output_column]).values()
+
+
 def register(subparsers):
     """Add ``phaseplane identify`` to the command's subparsers."""
     parser = subparsers.add_parser(
         "identify", help="estimate J, mu, k, alpha_0, M_TK0, M_TS0 from a record of moment and angle",
         description="Fit simulations of the model (input = the record's moment, held over each step) to "
                     "the record's angle: equation-error guess, differential evolution on the record's "
-                    "beginning, least squares on the whole record. Prints the estimates with 95 %% "
-                    "confidence intervals, the correlations and warnings where the record does not "
+                    "beginning, least squares on the whole record, profile over M_TS0. Prints the estimates "
+                    "with 95 %% confidence intervals, the correlations and warnings where the record does not "
                     "determine a parameter.")
-    parser.add_argument("record", help="CSV file with a header line of column names")
-    parser.add_argument("--time-column", default="time", help="time column, s (default: time)")
-    parser.add_argument("--input-column", default="M_w", help="moment column, N.m (default: M_w)")
-    parser.add_argument("--output-column", default="alpha", help="angle column, rad (default: alpha)")
+    add_record_options(parser)
     parser.add_argument("--fix", nargs="+", action="extend", default=[], metavar="NAME=VALUE",
                         help="known values, not estimated (FMU or Table 1 names, e.g. K=100 alpha_start=0)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--plot", metavar="FILE", help="PNG of record vs fitted model (time, Lissajous)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the global stage (default 0)")
     parser.add_argument("--global-iterations", type=int, default=12,
                         help="differential-evolution generations, 0 for none (default 12)")
     parser.add_argument("--global-window", type=float, default=2.0,
                         help="seconds of the record's beginning the global stage fits (default 2)")
-    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     parser.set_defaults(func=_identify)
 
 
 def _identify(args):
     from ..identification.estimate import fitted_angle, identify
     from ..parameters import parse_assignments, resolve
-    from ..records import read_record
 
-    columns = [args.time_column, args.input_column, args.output_column]
-    t, M, alpha = read_record(args.record, columns).values()
+    t, M, alpha = read_columns(args)
     fmu_values, noise = resolve(parse_assignments(args.fix))
     if noise:
         raise ValueError(f"--fix {', '.join(noise)}: noise is not a model parameter")
     report = identify(t, M, alpha, fixed=fmu_values, seed=args.seed, global_iterations=args.global_iterations,
-                      global_window=args.global_window, workers=args.workers)
+                      global_window=args.global_window, workers=args.workers, progress=not args.no_progress)
     if args.plot:
         from ..plotting.identify import identification_plot
 
@@ -60,6 +72,6 @@ def _text(report):
             f"[{ci[0]:.6g}, {ci[1]:.6g}]"
         lines.append(f"{name:16s} {value:12.6g}   {note}")
     lines.append(f"residual rms {report['residual_rms']:.4g} rad, lag-1 autocorrelation "
-                 f"{report['residual']['lag1_autocorrelation']:.3f}, {report['stages']['seconds']:.1f} s")
+                 f"{report['residual']['lag1_autocorrelation']:.3f}, {report['wall_s']:.1f} s")
     lines += [f"warning: {w}" for w in report["warnings"]]
     return "\n".join(lines)

@@ -24,8 +24,8 @@ Stages
    the optimum until the 95 % likelihood-ratio region is left; the estimate
    is the profile's best point.
 
-The simulator is :func:`phaseplane.identify.simulator.simulate_record`: the model's own solver in process,
-the code the FMU wraps, with the exact (event-located) solver: no velocity
+The simulator is :func:`phaseplane.identification.simulator.simulate_record`:
+the FMU's own exact (event-located) solver, compiled with numba: no velocity
 window, so finite differences of the output are clean.
 
 Parametrisation: ``M_TS0 = M_TK0 + delta`` with ``delta >= 0`` (the model
@@ -45,6 +45,7 @@ influence on the angle is negligible is reported with no interval
 import contextlib
 import math
 import multiprocessing
+import sys
 import time
 
 import numpy as np
@@ -52,6 +53,7 @@ from scipy import optimize, signal, stats
 
 from .. import _validate
 from ..model.model import StepError
+from .compiled import solver
 from .simulator import PARAMETER_NAMES, simulate_record
 
 STATE_NAMES = ("alpha_start", "alpha_dot_start")
@@ -62,6 +64,8 @@ _VARIABLES = ("J", "mu", "k", "alpha_0", "M_TK0", "delta", "alpha_start", "alpha
 # fraction of the noise level (rms over the record) has no influence.
 NO_INFLUENCE = 1e-3
 CORRELATION_LIMIT = 0.99
+# Seconds before a progress bar appears: short runs show none.
+PROGRESS_DELAY = 1.0
 # Relative finite-difference step of the Jacobian. The input is held over each
 # sample step, so a breakaway (|M_net| > M_TS0) or a stick happens at a step
 # boundary: the angle is a staircase in M_TS0 (and has small jumps in the
@@ -284,35 +288,65 @@ def _worker_angle(x):
     return _WORKER_PROBLEM.angle(x)
 
 
-@contextlib.contextmanager
-def _pool(problem, workers):
-    """A process pool holding ``problem`` (None for ``workers <= 1``: evaluate here)."""
-    if workers <= 1:
-        yield None
-        return
-    with multiprocessing.Pool(workers, _init_worker, (problem,)) as pool:
-        yield pool
+_WORKER_FUNCTIONS = {"cost": _worker_cost, "angle": _worker_angle}
+
+
+class _Runs:
+    """Where the simulations run (``workers`` processes, or here) and the bar that counts them.
+
+    Parameters
+    ----------
+    workers : int
+        Processes; <= 1 runs everything in this one.
+    bar : tqdm.tqdm
+        The progress bar (disabled when no progress is wanted).
+    """
+
+    def __init__(self, workers, bar):
+        self.workers, self.bar = workers, bar
+
+    def stage(self, name):
+        """Name the stage on the bar."""
+        self.bar.set_description_str(f"identify: {name}")
+
+    @contextlib.contextmanager
+    def on(self, problem):
+        """``run(method, points)``: ``problem.cost`` or ``problem.angle`` at each point, as a list."""
+        if self.workers <= 1:
+            def run(method, points):
+                out = [getattr(problem, method)(x) for x in points]
+                self.bar.update(len(out))
+                return out
+            yield run
+            return
+        with multiprocessing.Pool(self.workers, _init_worker, (problem,)) as pool:
+            def run(method, points):
+                out = pool.map(_WORKER_FUNCTIONS[method], points)
+                self.bar.update(len(out))
+                return out
+            yield run
 
 
 # --- stage 2: global -------------------------------------------------------------
 
-def _global_stage(problem, scales, iterations, popsize, seed, workers):
+def _global_stage(problem, scales, iterations, popsize, seed, runs):
     """Differential evolution of the window's output error; returns (best x, evaluations)."""
     x0 = np.array([problem.base[name] for name in problem.free])
     box = [(x / 3.0, 3.0 * x) if name in ("J", "k") else (0.0, 3.0 * scales[name])
            for name, x in zip(problem.free, x0)]
     x0 = np.clip(x0, [lo for lo, _ in box], [hi for _, hi in box])
-    with _pool(problem, workers) as pool:
+    with runs.on(problem) as run:
+        # Each generation is evaluated by run (the function scipy hands over is problem.cost).
         result = optimize.differential_evolution(
-            problem.cost if pool is None else _worker_cost, box, maxiter=iterations, popsize=popsize,
-            tol=1e-6, polish=False, init="latinhypercube", x0=x0, seed=np.random.default_rng(seed),
-            updating="deferred", workers=1 if pool is None else pool.map)
+            problem.cost, box, maxiter=iterations, popsize=popsize, tol=1e-6, polish=False,
+            init="latinhypercube", x0=x0, seed=np.random.default_rng(seed), updating="deferred",
+            workers=lambda _, points: run("cost", list(points)))
     return result.x, int(result.nfev)
 
 
 # --- stage 3: local --------------------------------------------------------------
 
-def _local_stage(problem, scales, max_evaluations, workers, tolerance=1e-10):
+def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
     """Bounded least squares of the record's output error (``tolerance``: scipy's ftol, xtol, gtol); scipy's result."""
     free = problem.free
     x0 = np.array([problem.base[name] for name in free])
@@ -325,17 +359,16 @@ def _local_stage(problem, scales, max_evaluations, workers, tolerance=1e-10):
     typical = np.array([scales[name] for name in free])
     last = {}
 
-    def residual(x):
-        last["x"], last["angle"] = x.copy(), problem.angle(x)
-        return last["angle"] - problem.alpha
+    with runs.on(problem) as run:
+        def residual(x):
+            last["x"], last["angle"] = x.copy(), run("angle", [x])[0]
+            return last["angle"] - problem.alpha
 
-    with _pool(problem, workers) as pool:
         def jacobian(x):
-            f0 = last["angle"] if np.array_equal(last.get("x"), x) else problem.angle(x)
+            f0 = last["angle"] if np.array_equal(last.get("x"), x) else run("angle", [x])[0]
             steps = _FD_STEP * np.maximum(np.abs(x), typical)
             points = [x + h * e for h, e in zip(steps, np.eye(x.size))]
-            angles = map(problem.angle, points) if pool is None else pool.map(_worker_angle, points)
-            return np.column_stack([(a - f0) / h for a, h in zip(angles, steps)])
+            return np.column_stack([(a - f0) / h for a, h in zip(run("angle", points), steps)])
 
         return optimize.least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method="trf",
                                       x_scale="jac", ftol=tolerance, xtol=tolerance, gtol=tolerance,
@@ -376,7 +409,7 @@ def _uncertainty(problem, x, G, residual, scales):
     return names, cov, influential, s
 
 
-def _scan_delta(problem, scale, workers):
+def _scan_delta(problem, scale, runs):
     """Best delta = M_TS0 - M_TK0 (N.m) by a 1-D search, the other variables held; and the runs it took.
 
     With the input held over each sample step, a breakaway can only happen
@@ -386,10 +419,9 @@ def _scan_delta(problem, scale, workers):
     finer one between the best point's neighbours, and returns the middle of
     the lowest plateau.
     """
-    with _pool(problem, workers) as pool:
+    with runs.on(problem) as run:
         def costs(grid):
-            points = [np.array([d]) for d in grid]
-            return np.array(list(map(problem.cost, points) if pool is None else pool.map(_worker_cost, points)))
+            return np.array(run("cost", [np.array([d]) for d in grid]))
 
         grid = np.linspace(0.0, max(3.0 * scale, 2.0 * problem.base["delta"]), 25)
         best = int(np.argmin(costs(grid)))
@@ -415,7 +447,7 @@ def _limit(ssr, samples, parameters):
     return ssr * (1.0 + float(stats.f.ppf(0.95, 1, dof)) / dof)
 
 
-def _profile_delta(problem, fit, scales, workers):
+def _profile_delta(problem, fit, scales, runs):
     """Profile of the output error over delta = M_TS0 - M_TK0: the other variables refitted at each delta.
 
     From the optimum ``(problem, fit)`` (delta held in ``problem.base``)
@@ -438,7 +470,7 @@ def _profile_delta(problem, fit, scales, workers):
             delta = max(centre + direction * step * offset, 0.0)
             start = {**previous[0].values(previous[1].x), "delta": delta}
             here = _Problem(problem.t, problem.M, problem.alpha, start, problem.free, problem.M_TS0)
-            previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, workers, _PROFILE_TOLERANCE))
+            previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, runs, _PROFILE_TOLERANCE))
             points.append(previous)
             if _ssr(previous[1]) > limit or delta == 0.0:
                 break
@@ -498,7 +530,7 @@ def _lag1(r):
     return float(r[1:] @ r[:-1]) / denominator if denominator > 0.0 else 0.0
 
 
-def _dominant_frequency_share(t, M):
+def dominant_frequency_share(t, M):
     """Share of the input's power (its mean removed) within 3 bins of its strongest line, and that line (rad/s)."""
     m = M - M.mean()
     power = np.abs(np.fft.rfft(m * np.hanning(m.size))) ** 2
@@ -543,7 +575,7 @@ def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
         out.append("the input is zero (free vibration): only ratios to J are determined, fix one "
                    "parameter (e.g. --fix J=VALUE)")
     else:
-        share, line = _dominant_frequency_share(t, M)
+        share, line = dominant_frequency_share(t, M)
         if share > 0.95 and {"J", "k"} <= set(names):
             out.append(f"the input has a single frequency ({line:.3g} rad/s, {100 * share:.0f} % of its "
                        f"power): J and k are separated only by transients and harmonics")
@@ -556,17 +588,17 @@ def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
 
 # --- the whole identification ----------------------------------------------------
 
-def _check_fixed(fixed):
-    """Fixed values by FMU name; ValueError for a name identify does not estimate."""
-    unknown = sorted(set(fixed) - set(PARAMETER_NAMES) - set(STATE_NAMES))
+def _check_names(values, use):
+    """Values by FMU name as floats; ValueError for a name identify does not estimate (``use``: "fix", "start")."""
+    unknown = sorted(set(values) - set(PARAMETER_NAMES) - set(STATE_NAMES))
     if unknown:
-        raise ValueError(f"cannot fix {', '.join(unknown)}: identify estimates "
+        raise ValueError(f"cannot {use} {', '.join(unknown)}: identify estimates "
                          f"{', '.join(PARAMETER_NAMES + STATE_NAMES)}")
-    return {name: float(value) for name, value in fixed.items()}
+    return {name: float(value) for name, value in values.items()}
 
 
-def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsize=6, global_window=2.0,
-             local_evaluations=100, workers=1):
+def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, global_popsize=6,
+             global_window=2.0, local_evaluations=100, profile=True, workers=1, progress=False):
     """Estimate the model's parameters from a record of moment and angle.
 
     Parameters
@@ -581,6 +613,10 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
         Known values by FMU name (J, mu, k, alpha_0, M_TK0, M_TS0,
         alpha_start, alpha_dot_start); these are not estimated. The initial
         state is estimated unless fixed.
+    start : dict, optional
+        Starting values by FMU name (e.g. another fit's estimates) in place
+        of the equation-error guess; with ``global_iterations=0`` the fit
+        refines them.
     seed : int
         Seed of the global stage's numpy Generator.
     global_iterations, global_popsize : int
@@ -591,8 +627,14 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
     local_evaluations : int
         Most simulations of the whole record the local stage's steps may take
         (Jacobians not counted).
+    profile : bool
+        Whether to profile M_TS0 (stage 4): without it M_TS0 has no
+        interval and those of mu and M_TK0 are linearised at delta held
+        (too narrow), in about two thirds of the time.
     workers : int
         Processes for the global stage and the Jacobian columns.
+    progress : bool
+        Show a progress bar (stage, simulations run) on stderr.
 
     Returns
     -------
@@ -605,13 +647,35 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
         ``mean``, ``std``, ``lag1_autocorrelation``, ``samples``},
         ``profile`` {``M_TS0``, ``chi2`` (sum of squares above the best, in
         s^2)} or None when M_TS0 is fixed, ``fixed``, ``warnings`` (list of
-        str), ``method`` and ``stages`` (the guesses, evaluations and seconds
-        of each stage).
+        str), ``method``, ``stages`` (the guesses, evaluations and seconds
+        of each stage) and ``wall_s`` (the seconds it took).
     """
+    from threadpoolctl import threadpool_limits
+    from tqdm import tqdm
+
     t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
-    fixed = _check_fixed(fixed or {})
+    fixed = _check_names(fixed or {}, "fix")
+    start = _check_names(start or {}, "start from")
     started = time.perf_counter()
+    solver()  # compiled (or loaded) here, before any worker is forked
+    # The matrices are small (samples x parameters): BLAS threads only contend, with the workers and
+    # with each other, and slowed the linear algebra tenfold on a busy machine.
+    with threadpool_limits(limits=1, user_api="blas"), \
+            tqdm(file=sys.stderr, disable=not progress, unit="run", delay=PROGRESS_DELAY) as bar:
+        report = _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
+                           local_evaluations, profile, _Runs(workers, bar))
+    report["wall_s"] = time.perf_counter() - started
+    return report
+
+
+def _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
+              local_evaluations, profile, runs):
+    """The stages of :func:`identify` (see the module docstring) on a validated record."""
+    started = time.perf_counter()
+    runs.stage("first guess")
     guess = equation_error_guess(t, M, alpha, fixed)
+    guess.update({name: value for name, value in _variables_of(start).items() if name in guess})
+    guess.update(_variables_of(fixed))
     scales = _scales(guess, M, alpha)
     M_TS0 = fixed.get("M_TS0")
     free = [name for name in _VARIABLES
@@ -626,31 +690,36 @@ def identify(t, M, alpha, fixed=None, seed=0, global_iterations=12, global_popsi
     if global_iterations > 0 and model_free:
         clock = time.perf_counter()
         n = int(np.searchsorted(t, t[0] + global_window, side="right"))
+        runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
         window = _Problem(t[:n], M[:n], alpha[:n], guess, model_free, M_TS0)
-        x, evaluations = _global_stage(window, scales, global_iterations, global_popsize, seed, workers)
+        x, evaluations = _global_stage(window, scales, global_iterations, global_popsize, seed, runs)
         base = window.values(x)
         stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
                             "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
     clock = time.perf_counter()
     fits, scanned = [], 0
     for n in _horizons(t, global_window):
+        runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
         problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+        fits.append(_local_stage(problem, scales, local_evaluations, runs))
         base = problem.values(fits[-1].x)
     if "delta" in free:  # then once more on the whole record, from the best delta
-        base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], workers)
+        runs.stage("M_TS0 search")
+        base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], runs)
+        runs.stage("least squares at the best M_TS0")
         problem = _Problem(t, M, alpha, base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, workers))
+        fits.append(_local_stage(problem, scales, local_evaluations, runs))
     main = fits[-1]
     stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
                        "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}
-    profile = []
-    if "delta" in free:
+    points = [(problem, main)]
+    if "delta" in free and profile:
         clock = time.perf_counter()
-        profile = _profile_delta(problem, main, scales, workers)
-        stages["profile"] = {"points": len(profile), "evaluations": sum(f.nfev for _, f in profile) - main.nfev,
+        runs.stage("M_TS0 profile")
+        points = _profile_delta(problem, main, scales, runs)
+        stages["profile"] = {"points": len(points), "evaluations": sum(f.nfev for _, f in points) - main.nfev,
                              "seconds": time.perf_counter() - clock}
-    report = _report(profile or [(problem, main)], scales, t, M, alpha, fixed)
+    report = _report(points, scales, t, M, alpha, fixed)
     if main.status == 0:
         report["warnings"].insert(0, f"the local stage stopped after {main.nfev} evaluations before "
                                      f"converging: raise local_evaluations")
@@ -702,9 +771,10 @@ def _report(points, scales, t, M, alpha, fixed):
         "profile": None if not profiled else {
             "M_TS0": [point[0].parameters(point[1].x)["M_TS0"] for point in points],
             "chi2": [(_ssr(point[1]) - _ssr(fit)) / (s * s) for point in points]},
-        "method": {"simulator": "phaseplane.model.Pendulum (exact solver, in process)",
+        "method": {"simulator": "phaseplane.model.exact (the FMU's exact solver), compiled with numba",
                    "ci95": "linearised (s^2 (G^T G)^-1, Student t) at each point of the profile over "
-                           "M_TS0 - M_TK0 inside its 95 % likelihood-ratio region, united",
+                           "M_TS0 - M_TK0 inside its 95 % likelihood-ratio region, united" if profiled else
+                           "linearised (s^2 (G^T G)^-1, Student t) at the optimum, M_TS0 - M_TK0 held",
                    "initial_state": "fixed" if set(STATE_NAMES) <= set(fixed) else "estimated"},
         "warnings": _warnings(names, values, ci, matrix, influential, alpha + residual, t, M, residual),
     }

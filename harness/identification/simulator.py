@@ -3,12 +3,18 @@
 The record's moment ``M_w(t)`` is applied to the model as the external
 moment ``M_ext`` (built-in generator off, ``M_w0 = 0``), each sample held over
 the step that follows it, the FMI 2.0 co-simulation rule, so that the answer
-equals the FMU's through fmpy driven by the same samples.
+equals the FMU's through fmpy driven by the same samples. The solver is the
+FMU's own exact solver (:func:`phaseplane.model.exact.run_held`), compiled
+with numba (:mod:`.compiled`): about 50 times faster per sample than
+stepping :class:`phaseplane.model.model.Pendulum` in process
+(``benchmarks/fast_simulator.py``).
 """
 
 import numpy as np
 
-from ..model.model import Pendulum
+from ..model.model import StepError
+from ..model.parameters import DEFAULTS, PARAMETERS
+from .compiled import solver
 
 PARAMETER_NAMES = ("J", "mu", "k", "alpha_0", "M_TK0", "M_TS0")
 
@@ -33,21 +39,26 @@ def simulate_record(params, t, M, alpha_start=0.0, alpha_dot_start=0.0):
     -------
     numpy.ndarray
         alpha (rad) at every sample time.
+
+    Raises
+    ------
+    phaseplane.model.parameters.ParameterError
+        A parameter outside its allowed range.
+    phaseplane.model.model.StepError
+        A step with more stick-slip events than the solver resolves (chatter).
     """
-    pendulum = Pendulum()
-    for name in PARAMETER_NAMES:
-        if name in params:
-            pendulum.set(name, params[name])
-    pendulum.set("M_w0", 0.0)
-    pendulum.set("alpha_start", alpha_start)
-    pendulum.set("alpha_dot_start", alpha_dot_start)
-    pendulum.set("M_ext", M[0])
-    pendulum.initialize(t[0])
+    values = [PARAMETERS[name].check(params.get(name, DEFAULTS[name])) for name in PARAMETER_NAMES]
+    state = [PARAMETERS[name].check(value) for name, value in
+             (("alpha_start", alpha_start), ("alpha_dot_start", alpha_dot_start))]
+    t = np.ascontiguousarray(t, dtype=float)
+    M = np.ascontiguousarray(M, dtype=float)
+    if t.shape != M.shape or t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(M)):
+        raise ValueError(f"t and M must be 1-D, of one length and finite (got shapes {t.shape}, {M.shape})")
+    exact = solver()
     alpha = np.empty(t.size)
-    alpha[0] = pendulum.get("alpha")
-    times, moments = t.tolist(), M.tolist()
-    for i in range(1, t.size):
-        pendulum.set("M_ext", moments[i - 1])
-        pendulum.do_step(times[i - 1], times[i] - times[i - 1])
-        alpha[i] = pendulum.get("alpha")
+    generator = (0.0, DEFAULTS["omega"], DEFAULTS["phi"], DEFAULTS["luz_gen"])
+    done = exact.run_held(exact.model(*values), generator, *state, t, M, alpha)
+    if done < t.size:
+        raise StepError(f"more than {exact.MAX_EVENTS} stick-slip events in the step to t = {t[done]!r} s "
+                        f"(chattering); the record's sample time is too long for these parameters")
     return alpha

@@ -1,12 +1,14 @@
 """phaseplane.identification: recovery of known parameters, honest intervals and warnings, bad input."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from phaseplane import cli
 from phaseplane.identification.design import design_input
+from phaseplane.identification import estimate
 from phaseplane.identification.estimate import identify
 from phaseplane.identification.simulator import simulate_record
 from phaseplane.noise import sigma_from_power
@@ -83,6 +85,17 @@ def test_single_frequency_input_warns_that_J_and_k_are_not_separated():
     assert any("single frequency" in w and "J and k" in w for w in report["warnings"]), report["warnings"]
     assert any(w.startswith(("J and k are correlated", "J: the 95 %")) for w in report["warnings"]), \
         report["warnings"]
+
+
+def test_progress_goes_to_stderr_and_the_wall_time_to_the_report(monkeypatch, capsys):
+    monkeypatch.setattr(estimate, "PROGRESS_DELAY", 0.0)
+    t, M, alpha, _ = noisy_record(1.0, SIGMA)
+    fixed = {name: TABLE1[name] for name in ("J", "mu", "alpha_0", "M_TK0", "M_TS0")}
+    report = identify(t, M, alpha, fixed=fixed, global_iterations=0, progress=True)
+    captured = capsys.readouterr()
+    assert captured.out == "" and "identify: least squares" in captured.err
+    assert int(re.findall(r"(\d+)run", captured.err)[-1]) > 0  # the simulations it ran
+    assert report["wall_s"] > 0.0 and report["wall_s"] >= report["stages"]["seconds"]
 
 
 @pytest.fixture

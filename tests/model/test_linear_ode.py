@@ -1,4 +1,4 @@
-"""LinearSegment (closed form of one mode) against scipy's DOP853 on the
+"""linear_ode.segment (closed form of one mode) against scipy's DOP853 on the
 same ODE, in every damping case the physics allows."""
 
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from phaseplane.model.linear_ode import LinearSegment
+from phaseplane.model.linear_ode import NO_CELLS, integrals, segment, segment_at
 
 # (J, mu, K, C, A, omega): one case per branch of the closed form.
 CASES = {
@@ -36,9 +36,9 @@ def scipy_solution(J, mu, K, C, A, omega, theta, y0, v0, tau):
 def test_closed_form_matches_numerical_integration(case):
     J, mu, K, C, A, omega = CASES[case]
     y0, v0, theta = 0.013, -0.21, 0.4
-    segment = LinearSegment(J, mu, K, C, A, omega, theta, y0, v0)
+    seg = segment(J, mu, K, C, A, omega, theta, y0, v0)
     tau = np.linspace(0.0, 3.0, 301)
-    y, v, acc = np.array([segment.at(t) for t in tau]).T
+    y, v, acc = np.array([segment_at(seg, t) for t in tau]).T
     ref = scipy_solution(J, mu, K, C, A, omega, theta, y0, v0, tau)
     scale = max(1.0, np.max(np.abs(ref[0])))
     assert np.max(np.abs(y - ref[0])) <= 1e-11 * scale
@@ -46,8 +46,8 @@ def test_closed_form_matches_numerical_integration(case):
     # y'' is the ODE's right-hand side at the returned state, by construction:
     # check it against a central difference of y' instead.
     h = 1e-5
-    dv = (np.array([segment.at(t + h)[1] for t in tau]) - np.array([segment.at(t - h)[1] if t >= h else
-                                                                    segment.at(t)[1] for t in tau]))
+    dv = (np.array([segment_at(seg, t + h)[1] for t in tau]) - np.array([segment_at(seg, t - h)[1] if t >= h else
+                                                                    segment_at(seg, t)[1] for t in tau]))
     dv[0] /= h
     dv[1:] /= 2 * h
     assert np.allclose(acc[1:], dv[1:], rtol=1e-5, atol=1e-6 * np.max(np.abs(acc)))
@@ -55,28 +55,28 @@ def test_closed_form_matches_numerical_integration(case):
 
 def test_initial_conditions_are_exact():
     for J, mu, K, C, A, omega in CASES.values():
-        y, v, _ = LinearSegment(J, mu, K, C, A, omega, 0.4, 0.013, -0.21).at(0.0)
+        y, v, _ = segment_at(segment(J, mu, K, C, A, omega, 0.4, 0.013, -0.21), 0.0)
         assert y == pytest.approx(0.013, abs=1e-16) and v == pytest.approx(-0.21, abs=1e-16)
 
 
 def test_small_motion_under_large_static_offset_keeps_its_digits():
     """A soft spring under a constant moment: y - y0 ~ 1e-5 while C/K = -1000;
     the step response form keeps the motion to full relative precision."""
-    segment = LinearSegment(1.0, 0.0, 1e-3, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    seg = segment(1.0, 0.0, 1e-3, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     tau = 4e-3
     w = math.sqrt(1e-3)
     exact = -1000.0 * (1 - math.cos(w * tau))  # (C/K)(1 - cos w tau)
-    assert segment.at(tau)[0] == pytest.approx(exact, rel=1e-12)
+    assert segment_at(seg, tau)[0] == pytest.approx(exact, rel=1e-12)
 
 
 @pytest.mark.parametrize("case", ["under-damped", "over-damped", "undamped resonance", "no stiffness"])
 def test_energy_integrals_match_adaptive_quadrature(case):
     J, mu, K, C, A, omega = CASES[case]
-    segment = LinearSegment(J, mu, K, C, A, omega, 0.4, 0.013, -0.21)
-    work_sin, square = segment.integrals(2.7)
+    seg = segment(J, mu, K, C, A, omega, 0.4, 0.013, -0.21)
+    work_sin, square, _ = integrals(seg, 2.7, NO_CELLS)
 
     def v(t):
-        return segment.at(t)[1]
+        return segment_at(seg, t)[1]
     assert work_sin == pytest.approx(quad(lambda t: math.sin(omega * t + 0.4) * v(t), 0, 2.7, limit=200,
                                           epsabs=1e-15, epsrel=1e-11)[0], rel=1e-10, abs=1e-15)
     assert square == pytest.approx(quad(lambda t: v(t) ** 2, 0, 2.7, limit=200, epsabs=1e-15, epsrel=1e-11)[0],
