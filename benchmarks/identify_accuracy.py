@@ -78,7 +78,8 @@ def main():
         report = identify(t, M, alpha, workers=args.workers)
         wall = report["wall_s"]
         stages = report["stages"]
-        print(f"\nnoise seed {seed}: wall {wall:.1f} s = {wall / fmu:.1f} FMU simulations of the record (global {stages['global']['seconds']:.1f} s, "
+        print(f"\nnoise seed {seed}: wall {wall:.1f} s = {wall / fmu:.1f} FMU simulations of the record "
+              f"(global {stages['global']['seconds']:.1f} s, "
               f"{stages['global']['evaluations']} runs of {stages['global']['window']:.1f} s; local "
               f"{stages['local']['seconds']:.1f} s, {stages['local']['evaluations']} runs + "
               f"{stages['local']['jacobians']} Jacobians; M_TS0 profile {stages['profile']['seconds']:.1f} s, "

@@ -43,7 +43,9 @@ record (one sine as in the paper, or any input):
    distortion of the steady response (single-sine input).
 """
 
+import contextlib
 import math
+import multiprocessing
 import sys
 import time
 
@@ -54,6 +56,7 @@ from .. import _validate
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
 from ..model.model import StepError
+from .compiled import solver
 from .estimate import PROGRESS_DELAY, dominant_frequency_share, fitted_angle, identify, noise_sigma
 
 # The nested models: the parameters each holds at zero, and the effects each has.
@@ -83,6 +86,9 @@ _MISFIT = ("LR {lr:.0f} against a misfit of the best model of chi2 {misfit:.0f}:
 # A fitted motion whose sensitivity grows more than this after its first MIN_HORIZON (s) is not
 # predictable further (see _sensitivity).
 PREDICTABLE_GROWTH, MIN_HORIZON = 10.0, 2.0
+# Least-squares tolerance of the fits: their sums of squares to about 0.01 of the noise variance, ample
+# against the thresholds of the calls (and half the time of identify's default).
+_TOLERANCE = 1e-6
 # Rounds of refitting each model from the others' optima, and the gain (chi^2) a start must promise.
 _CONSISTENCY_ROUNDS, _REFIT_GAIN = 2, 1.0
 
@@ -101,7 +107,7 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
     seed : int
         Seed of the fits' global stage.
     workers : int
-        Processes for each fit (see :func:`.estimate.identify`).
+        Processes that fit models side by side (each fit in one process).
     progress : bool
         Show a progress bar over the fits on stderr.
 
@@ -115,8 +121,9 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
         reason, the likelihood ratios, the estimate with its 95 % interval,
         the size the record resolves, and the features; ``models``: each
         model's chi^2, BIC, estimates and initial state; ``best_model``,
-        ``fitted_until`` (s) and ``fitted_samples`` (the part of the record
-        fitted: all, unless the motion is chaotic), ``noise_sigma``, ``residual_sigma`` (rad), ``angle_amplitude``
+        ``sensitivity_growth``, ``fitted_until`` (s) and ``fitted_samples``
+        (the part of the record fitted: all, unless the motion is chaotic),
+        ``noise_sigma``, ``residual_sigma`` (rad), ``angle_amplitude``
         (rad), ``moment_amplitude`` (N.m), ``poincare``, ``thd``},
         ``warnings`` (list of str) and ``wall_s``.
     """
@@ -165,32 +172,62 @@ def _best(fits):
 
 
 def _fit_models(t, M, alpha, seed, workers, bar):
-    """The four models fitted; then each refitted from another's optimum (the effects it lacks set to
-    0) wherever that point fits better than its own fit by more than _REFIT_GAIN (chi^2), so that no
-    fit is left in a poorer local minimum than another one shows it."""
-    def fit(name, **options):
-        bar.set_description_str(f"diagnose: {name} model")
-        # The M_TS0 profile (models with friction) is what finds their optimum on a single sine: mu,
-        # M_TK0 and M_TS0 trade against each other along a valley that least squares at one M_TS0 misses.
-        result = identify(t, M, alpha, fixed=MODELS[name], seed=seed, workers=workers, **options)
-        bar.update()
-        return result
-
-    fits = {name: fit(name) for name in MODELS}
-    gain = _REFIT_GAIN * noise_sigma(alpha) ** 2
-    for _ in range(_CONSISTENCY_ROUNDS):
-        improved = False
-        for name, fixed in MODELS.items():
-            for other in MODELS:
-                start = {**fits[other]["estimates"], **fits[other]["initial_state"]["estimates"], **fixed}
-                if other == name or _ssr_at(start, t, M, alpha) >= _ssr(fits[name]) - gain:
-                    continue
-                refit = fit(name, start=start, global_iterations=0)
+    """The four models fitted (in ``workers`` processes, one fit each); then each refitted from another's
+    optimum (the effects it lacks set to 0) wherever that point fits better than its own fit by more
+    than _REFIT_GAIN (chi^2), so that no fit is left in a poorer local minimum than another one shows."""
+    bar.set_description_str("diagnose: fitting the four models")
+    with _fit_pool((t, M, alpha, seed), workers) as fit:
+        fits = dict(zip(MODELS, fit([(name, {}) for name in MODELS])))
+        bar.update(len(MODELS))
+        gain = _REFIT_GAIN * noise_sigma(alpha) ** 2
+        for _ in range(_CONSISTENCY_ROUNDS):
+            tasks = []
+            for name, fixed in MODELS.items():
+                for other in MODELS:
+                    start = {**fits[other]["estimates"], **fits[other]["initial_state"]["estimates"], **fixed}
+                    if other != name and _ssr_at(start, t, M, alpha) < _ssr(fits[name]) - gain:
+                        tasks.append((name, {"start": start, "global_iterations": 0}))
+            bar.set_description_str("diagnose: refitting from the other models' optima")
+            improved = False
+            for (name, _), refit in zip(tasks, fit(tasks)):
                 if _ssr(refit) < _ssr(fits[name]) - gain:
                     fits[name], improved = refit, True
-        if not improved:
-            break
+            bar.update(len(tasks))
+            if not improved:
+                break
     return fits
+
+
+_WORKER_RECORD = None
+
+
+def _init_worker(record):
+    global _WORKER_RECORD
+    _WORKER_RECORD = record
+
+
+def _fit_task(task):
+    return _fit(_WORKER_RECORD, task)
+
+
+def _fit(record, task):
+    """One model fitted to ``record = (t, M, alpha, seed)``: ``task = (model name, options of identify)``."""
+    t, M, alpha, seed = record
+    name, options = task
+    # The M_TS0 profile (models with friction) is what finds their optimum on a single sine: mu, M_TK0
+    # and M_TS0 trade against each other along a valley that least squares at one M_TS0 misses.
+    return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
+
+
+@contextlib.contextmanager
+def _fit_pool(record, workers):
+    """``fit(tasks)``: the fits of :func:`_fit_task`, in order, in ``workers`` processes (or here)."""
+    if workers <= 1:
+        yield lambda tasks: [_fit(record, task) for task in tasks]
+        return
+    solver()  # compiled (or loaded) here, before the workers are forked
+    with multiprocessing.Pool(workers, _init_worker, (record,)) as pool:
+        yield lambda tasks: pool.map(_fit_task, tasks, chunksize=1)
 
 
 def _ssr(fit):
@@ -312,7 +349,8 @@ def _freeplay(t, M, alpha, fits, angles, test, best, scales, responds, misfit):
     if not responds:
         call, reason = "undecided", "no response"
     elif not straddles:
-        call, reason = "undecided", "the angle stays on one side of 0: a freeplay cannot be told from an offset of the angle"
+        call, reason = "undecided", ("the angle stays on one side of 0: a freeplay cannot be told from an offset "
+                                     "of the angle")
     else:
         call, reason = _decide("freeplay", lr, [ci], resolution, misfit)
         if call == "present" and not reaches:
@@ -418,7 +456,10 @@ def _rms(x):
 
 
 def _reversal_moment(M, angle, fit):
-    """Smallest |M_net| (N.m) at a velocity reversal of a model without friction: a static friction below it never acts."""
+    """Smallest |M_net| (N.m) at a velocity reversal of a model without friction.
+
+    A static friction below it would never hold the wheel in this record.
+    """
     e = fit["estimates"]
     velocity = np.diff(angle)
     reversals = np.flatnonzero(velocity[:-1] * velocity[1:] < 0.0) + 1

@@ -598,7 +598,7 @@ def _check_names(values, use):
 
 
 def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, global_popsize=6,
-             global_window=2.0, local_evaluations=100, profile=True, workers=1, progress=False):
+             global_window=2.0, local_evaluations=100, tolerance=1e-10, profile=True, workers=1, progress=False):
     """Estimate the model's parameters from a record of moment and angle.
 
     Parameters
@@ -627,6 +627,9 @@ def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, 
     local_evaluations : int
         Most simulations of the whole record the local stage's steps may take
         (Jacobians not counted).
+    tolerance : float
+        Relative tolerance of the local stage's least squares (scipy's ftol,
+        xtol and gtol).
     profile : bool
         Whether to profile M_TS0 (stage 4): without it M_TS0 has no
         interval and those of mu and M_TK0 are linearised at delta held
@@ -663,13 +666,13 @@ def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, 
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(file=sys.stderr, disable=not progress, unit="run", delay=PROGRESS_DELAY) as bar:
         report = _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
-                           local_evaluations, profile, _Runs(workers, bar))
+                           local_evaluations, tolerance, profile, _Runs(workers, bar))
     report["wall_s"] = time.perf_counter() - started
     return report
 
 
 def _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
-              local_evaluations, profile, runs):
+              local_evaluations, tolerance, profile, runs):
     """The stages of :func:`identify` (see the module docstring) on a validated record."""
     started = time.perf_counter()
     runs.stage("first guess")
@@ -701,14 +704,14 @@ def _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize
     for n in _horizons(t, global_window):
         runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
         problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, runs))
+        fits.append(_local_stage(problem, scales, local_evaluations, runs, tolerance))
         base = problem.values(fits[-1].x)
     if "delta" in free:  # then once more on the whole record, from the best delta
         runs.stage("M_TS0 search")
         base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], runs)
         runs.stage("least squares at the best M_TS0")
         problem = _Problem(t, M, alpha, base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, runs))
+        fits.append(_local_stage(problem, scales, local_evaluations, runs, tolerance))
     main = fits[-1]
     stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
                        "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}

@@ -14,8 +14,8 @@ from phaseplane.fmi.driver import FmuRunner
 
 RUN = {"parameters": {}, "t_stop": 2.0, "step_size": 1e-3}
 # Twice the inertia, in the solver itself: what a changed model would be.
-ORIGINAL = 'self.J, self.mu, self.k, self.alpha_0 = p["J"], p["mu"], p["k"], p["alpha_0"]'
-ALTERED = 'self.J, self.mu, self.k, self.alpha_0 = 2.0 * p["J"], p["mu"], p["k"], p["alpha_0"]'
+ORIGINAL = 'return model(p["J"], p["mu"], p["k"], p["alpha_0"], p["M_TK0"], p["M_TS0"])'
+ALTERED = 'return model(2.0 * p["J"], p["mu"], p["k"], p["alpha_0"], p["M_TK0"], p["M_TS0"])'
 
 
 @pytest.fixture(scope="module")

@@ -34,9 +34,13 @@ def test_agrees_with_the_fmu_through_fmpy_on_random_systems_of_every_variant(fmu
     cases = [random_case(rng, variant) for variant in sorted(VARIANTS) for _ in range(3)]
     runs = [{"parameters": {**params, **start, "M_w0": 0.0}, "t_stop": t[-1], "step_size": STEP,
              "M_ext": (t[:-1], M[:-1]), "outputs": ("alpha",)} for params, t, M, start in cases]
+    stuck = crossings = 0
     for (params, t, M, start), fmu in zip(cases, run_isolated(fmu_path, runs)):
         alpha = simulate_record(params, t, M, **start)
         assert np.max(np.abs(alpha - fmu["alpha"])) <= 1e-12, params
+        stuck += np.count_nonzero(np.diff(alpha) == 0.0)  # steps spent stuck
+        crossings += np.count_nonzero(np.diff(np.abs(alpha) > params["alpha_0"])) if params["alpha_0"] else 0
+    assert stuck > 100 and crossings > 20  # the premise: the cases stick and cross the freeplay edges
 
 
 def test_compiled_solver_computes_what_the_model_source_computes_in_python():
