@@ -13,7 +13,7 @@ def register(subparsers):
                     "angle and compare them by likelihood ratio; print whether freeplay and dry friction are "
                     "present, absent or undecided, with the evidence (estimates, likelihood ratios, the "
                     "Lissajous and Poincare features) and a confidence.")
-    add_record_options(parser)
+    add_record_options(parser, "processes that fit the models side by side (default 1)")
     parser.set_defaults(func=_diagnose)
 
 

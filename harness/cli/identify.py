@@ -3,7 +3,7 @@
 import json
 
 
-def add_record_options(parser):
+def add_record_options(parser, workers_help):
     """The record file and its columns, --json, --plot, --seed, --workers and --no-progress (identify, diagnose)."""
     parser.add_argument("record", help="CSV file with a header line of column names")
     parser.add_argument("--time-column", default="time", help="time column, s (default: time)")
@@ -12,8 +12,7 @@ def add_record_options(parser):
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--plot", metavar="FILE", help="PNG of the record against the fitted model(s)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the global stage (default 0)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="processes for the simulations (default 1; more pay on long records only)")
+    parser.add_argument("--workers", type=int, default=1, help=workers_help)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (stderr)")
 
 
@@ -33,7 +32,7 @@ def register(subparsers):
                     "beginning, least squares on the whole record, profile over M_TS0. Prints the estimates "
                     "with 95 %% confidence intervals, the correlations and warnings where the record does not "
                     "determine a parameter.")
-    add_record_options(parser)
+    add_record_options(parser, "processes for the simulations (default 1; more pay on long records only)")
     parser.add_argument("--fix", nargs="+", action="extend", default=[], metavar="NAME=VALUE",
                         help="known values, not estimated (FMU or Table 1 names, e.g. K=100 alpha_start=0)")
     parser.add_argument("--global-iterations", type=int, default=12,
