@@ -54,7 +54,7 @@ def main(out=".", figure="diagnose.png"):
             print(f"{path}: freeplay {report['freeplay']}, dry friction {report['dry_friction']}, confidence "
                   f"{report['confidence']}, {report['wall_s']:.1f} s")
             diagnosis_row(row, t, M, alpha, report, label=f"variant {variant} ")
-        fig.savefig(figure, dpi=72, metadata={"Software": None})
+        fig.savefig(figure, dpi=60, metadata={"Software": None})
     print(f"wrote {figure}")
 
 

@@ -68,6 +68,7 @@ def _write_package(folder, sources):
     folder.parent.mkdir(parents=True, exist_ok=True)
     print(f"phaseplane: compiling the model's solver with numba into {folder} (once)", file=sys.stderr)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=".copy-"))
+    tmp.chmod(0o755)  # as any folder of the cache, not mkdtemp's private 0o700
     (tmp / "__init__.py").write_text('"""A copy of the model\'s solver, compiled by numba."""\n')
     for name, data in sources.items():
         (tmp / name).write_bytes(data)
