@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from phaseplane.model import linear_ode
+from phaseplane.model import exact
 from phaseplane.model.model import MAX_RADIANS_PER_STEP, Pendulum, StepError
 from phaseplane.model.parameters import PHASE_LIMIT, ParameterError
 
@@ -93,7 +93,7 @@ def _uninterrupted(parameters, n, h):
     return stepped(started(parameters), 0, n, h)
 
 
-def test_a_refused_step_leaves_the_pendulum_where_it_was():
+def test_a_refused_step_leaves_the_pendulum_where_it_was(monkeypatch):
     """A step refused before (too long) or after the solver moved (balance broken) changes nothing:
     the run goes on as if it had not been asked. Free vibration of variant 4: it slips across the
     freeplay until about 1.2 s."""
@@ -104,13 +104,16 @@ def test_a_refused_step_leaves_the_pendulum_where_it_was():
     with pytest.raises(StepError, match="take communication steps"):
         model.do_step(50 * h, 1000.0)
     got += stepped(model, 50, 10, h)
-    real_integrals = linear_ode.LinearSegment.integrals
-    try:  # energy integrals off by 1e-6 relative: the balance breaks at the next event
-        linear_ode.LinearSegment.integrals = lambda self, tau: tuple(1.000001 * x for x in real_integrals(self, tau))
+    real_integrals = exact.integrals
+
+    def off(seg, tau, cells):  # energy integrals off by 1e-6 relative: the balance breaks at the next event
+        work_sin, square, cells = real_integrals(seg, tau, cells)
+        return 1.000001 * work_sin, 1.000001 * square, cells
+
+    with monkeypatch.context() as patch:
+        patch.setattr(exact, "integrals", off)
         with pytest.raises(StepError, match="energy balance does not close"):
             model.do_step(60 * h, 0.1)
-    finally:
-        linear_ode.LinearSegment.integrals = real_integrals
     got += stepped(model, 60, 240, h)
     assert got == expected
 
