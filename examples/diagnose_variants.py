@@ -37,8 +37,7 @@ OMEGA = 0.5 * math.sqrt(TABLE1["k"] / TABLE1["J"])
 def main(out=".", figure="diagnose.png"):
     t = STEP * np.arange(round(DURATION / STEP) + 1)
     M = np.sin(OMEGA * t)
-    # The FMU runs in a child process: pythonfmu's binary can corrupt the heap when a process that
-    # loaded it exits after numba's compiler was loaded (see the README).
+    # The FMU runs in a fresh interpreter: the records are the FMU's own, whatever this one imported.
     runs = [{"parameters": {**TABLE1, **off, "M_w0": 0.0}, "t_stop": t[-1], "step_size": STEP,
              "M_ext": (t[:-1], M[:-1]), "outputs": ("alpha",)} for off in VARIANTS.values()]
     records = run_isolated(pp.default_fmu(), runs)

@@ -9,15 +9,8 @@ import pytest
 from phaseplane import cli
 from phaseplane.identification import diagnose as diagnosis
 from phaseplane.identification.simulator import simulate_record
-from phaseplane.identification.compiled import solver
 from phaseplane.noise import sigma_from_power
 
-# Loaded when the suite is collected, before any test loads an FMU into this process: pythonfmu's
-# binary releases a freed PyState at process exit, and whether that corrupts the heap depends on what
-# else frees memory then. With numba's LLVM loaded before the FMU's binary its exit-time destructors
-# run after pythonfmu's, and the test process exits cleanly (30 of 30 runs, against 3 aborts in 10
-# the other way round).
-solver()
 
 TABLE1 = {"J": 0.5, "mu": 0.5, "k": 100.0, "alpha_0": 0.01, "M_TK0": 0.2, "M_TS0": 0.25}
 VARIANTS = {1: {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}, 2: {"M_TK0": 0.0, "M_TS0": 0.0}, 3: {"alpha_0": 0.0},
