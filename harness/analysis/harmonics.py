@@ -132,13 +132,20 @@ def first_harmonic(t, x, omega, t_transient=0.0):
     return float(h.amplitude[0]), float(h.phase_lag[0])
 
 
-def thd(amplitudes):
-    """Total harmonic distortion sqrt(a_2**2 + ... + a_n**2) / a_1.
+def thd(amplitudes, fundamental=1):
+    """Total harmonic distortion: the RMS of all components but the fundamental, over the fundamental.
+
+    sqrt(sum_k a_k**2 - a_f**2) / a_f with a_f = ``amplitudes[fundamental - 1]``:
+    sqrt(a_2**2 + ... + a_n**2) / a_1 for a period-1 response; for a
+    period-N one, read at multiples of omega/N, the forcing frequency is
+    component N and the sub-harmonics count as distortion.
 
     Parameters
     ----------
     amplitudes : array_like, shape (n,)
-        Harmonic amplitudes a_1..a_n (e.g. ``harmonics(...).amplitude``), n >= 1.
+        Component amplitudes a_1..a_n (e.g. ``harmonics(...).amplitude``), n >= 1.
+    fundamental : int, default 1
+        Which component is the fundamental (1-based).
 
     Returns
     -------
@@ -148,12 +155,17 @@ def thd(amplitudes):
     Raises
     ------
     ValueError
-        If a_1 <= 0 or the amplitudes are not finite.
+        If the fundamental's amplitude is <= 0, the amplitudes are not finite,
+        or ``fundamental`` is not one of the components.
     """
     a = _validate.signal(amplitudes, "amplitudes", 1)
-    if a[0] <= 0:
-        raise ValueError(f"THD needs a positive fundamental amplitude, got a_1 = {a[0]!r}")
-    return float(np.sqrt(np.sum(a[1:] ** 2)) / a[0])
+    fundamental = _validate.count(fundamental, "fundamental")
+    if fundamental > a.size:
+        raise ValueError(f"fundamental = {fundamental} but only {a.size} amplitudes are given")
+    a_f = a[fundamental - 1]
+    if a_f <= 0:
+        raise ValueError(f"THD needs a positive fundamental amplitude, got a_{fundamental} = {a_f!r}")
+    return float(np.sqrt(max(np.sum(a**2) - a_f**2, 0.0)) / a_f)
 
 
 def spectrum(t, x):

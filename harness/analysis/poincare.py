@@ -1,19 +1,58 @@
-"""Poincaré (stroboscopic) maps of a sinusoidally forced record and their classification.
+"""Poincaré (stroboscopic) maps of a periodically forced record and what they say about the motion.
 
-A period-1 response gives one map point, a period-p response p points, a
-quasi-periodic or chaotic one a curve or a cloud (paper, section 2); measurement
-noise turns each point into a cloud of the noise's spread.
+Sampled once per forcing period T = 2 pi / omega, a period-N response gives N
+points, a quasi-periodic one points on a closed curve, a chaotic one a
+fractal cloud (paper, section 2); measurement noise turns each point into a
+cloud of the noise's spread. :func:`poincare_map` samples a record at the
+stroboscopic instants (by interpolation, whatever the sampling step);
+:func:`strobe_periods` samples it at P phases of every period, the state of
+the motion over that period; :func:`read_map` reads such a sequence:
+
+- ``period-N``: the sequence returns to the same N clouds every N periods,
+  within what the noise (a chi-square test on all the residuals, and no
+  single residual beyond its Gaussian extreme) and the interpolation error
+  allow;
+- ``quasi-periodic``: not periodic, deterministic, and regular (0-1 test
+  K ~ 0): the points fill a closed curve;
+- ``chaotic``: not periodic, deterministic and sensitive (0-1 test K ~ 1);
+- ``undetermined``, with the reason: too few periods, still settling, a
+  period above ``max_period``, no deterministic rule above the noise, or an
+  inconclusive 0-1 test.
 """
 
 import numpy as np
+from scipy.special import ndtri
+from scipy.stats import chi2, spearmanr
 
 from .. import _validate
+from .chaos import determinism, zero_one_test
+from .sampling import interpolate
 
-# Tolerance on the difference of two noisy map points, in standard deviations of
-# that difference (sqrt(2)*sigma for independent noise of sigma on each point).
-# At 6 a pure-noise period-1 map of 10^4 points is misread with probability
-# ~4e-5 (two-sided Gaussian tail 2e-9 per comparison and axis).
-K_SIGMA = 6.0
+# Probability that noise alone fails the period test of a truly periodic
+# sequence: the threshold of the chi-square test and, shared over all the
+# residuals, of the largest one.
+FALSE_ALARM = 1e-6
+# Map points the 0-1 test and the determinism test need (Gottwald and
+# Melbourne advise about a thousand for a firm answer).
+MIN_POINTS_CHAOS = 100
+# Nearest-neighbour prediction error relative to that of random neighbours:
+# below this the sequence follows a deterministic rule (noise alone gives ~1,
+# and above 0.75 in 99 % of 100-point samples).
+DETERMINISM_MAX = 0.6
+# 0-1 test: K at most REGULAR_MAX reads regular, at least CHAOTIC_MIN chaotic.
+REGULAR_MAX, CHAOTIC_MIN = 0.3, 0.7
+# Rank correlation of the return distance with time below which the sequence
+# is still settling (a decaying approach to an orbit: ~ -1).
+SETTLING_CORRELATION = -0.7
+# A periodic reading with noise must resolve departures between periods of
+# this share of the motion's amplitude (else: noise too large).
+RESOLUTION = 0.25
+# Periods tried beyond max_period, as a multiple of it, to tell a long period from no period.
+LONGEST_PERIOD_FACTOR = 4
+# Principal components kept for the tests (a low-dimensional map).
+MAX_COMPONENTS = 3
+# A component is signal when its variance is this many times the noise's.
+SIGNAL_TO_NOISE = 4.0
 
 
 def poincare_map(t, x, y, omega, t_transient=0.0, phases=(0.0,), t0=0.0):
@@ -21,17 +60,17 @@ def poincare_map(t, x, y, omega, t_transient=0.0, phases=(0.0,), t0=0.0):
 
     The instants are t_n = t0 + (2*pi*n + phase) / omega for integer n, kept
     when t_n >= t_transient and t_n lies inside the record. The values are
-    interpolated linearly between samples: no overshoot at the kinks of
-    stick-slip or freeplay motion, error <= dt**2/8 * max|x''| on smooth
-    stretches; none at all when the record has samples at the t_n.
+    interpolated linearly between samples (:func:`phaseplane.analysis.sampling.interpolate`):
+    no overshoot at the kinks of stick-slip or freeplay motion, error <=
+    dt**2/8 * max|x''| on smooth stretches; none at all when the record has
+    samples at the t_n.
 
     Parameters
     ----------
     t : array_like, shape (N,)
-        Sample times [s], strictly increasing.
+        Sample times [s], strictly increasing (any step, uneven allowed).
     x, y : array_like, shape (N,)
-        The two signals of the map, e.g. (M_w [N m], alpha [rad]) or
-        (alpha [rad], alpha_dot [rad/s]).
+        The two signals of the map, e.g. (alpha [rad], alpha_dot [rad/s]).
     omega : float
         Forcing angular frequency [rad/s].
     t_transient : float, default 0.0
@@ -54,30 +93,87 @@ def poincare_map(t, x, y, omega, t_transient=0.0, phases=(0.0,), t0=0.0):
         On invalid input, or if no period has all its instants in the record.
     """
     t, x, y = _validate.record(t, x=x, y=y)
+    times = _instants(t, omega, t0, t_transient, phases)
+    return np.stack([np.interp(times, t, x), np.interp(times, t, y)], axis=-1)
+
+
+def _instants(t, omega, t0, t_transient, phases):
+    """Instants t0 + (2 pi n + phase)/omega, shape (phases, periods), of the periods wholly inside the record."""
     omega = _validate.positive(omega, "omega")
     t_transient = _validate.finite(t_transient, "t_transient")
     t0 = _validate.finite(t0, "t0")
     phases = _validate.signal(np.atleast_1d(phases), "phases", 1)
     start = max(t_transient, t[0])
-    first = np.ceil(np.max(((start - t0) * omega - phases) / (2 * np.pi)) - _validate.PERIOD_SLACK)
-    last = np.floor(np.min(((t[-1] - t0) * omega - phases) / (2 * np.pi)) + _validate.PERIOD_SLACK)
+    # counted from the period nearest the record's start, so that a clock far
+    # from zero loses no digits
+    n_ref = np.floor((start - t0) * omega / (2 * np.pi))
+    base = t0 + 2 * np.pi * n_ref / omega
+    first = np.ceil(np.max(((start - base) * omega - phases) / (2 * np.pi)) - _validate.PERIOD_SLACK)
+    last = np.floor(np.min(((t[-1] - base) * omega - phases) / (2 * np.pi)) + _validate.PERIOD_SLACK)
     if last < first:
         raise ValueError(
             f"no forcing period with all phases between t = {start:g} s and t = {t[-1]:g} s"
         )
     n = np.arange(first, last + 1)
-    # an instant the slack puts a rounding error outside the record gets the end
-    # value: np.interp holds the end samples
-    times = t0 + (2 * np.pi * n[None, :] + phases[:, None]) / omega
-    return np.stack([np.interp(times, t, x), np.interp(times, t, y)], axis=-1)
+    # an instant the slack puts a rounding error outside the record gets the
+    # end value: interpolation holds the end samples
+    return base + (2 * np.pi * n[None, :] + phases[:, None]) / omega
 
 
-def _per_axis(value, name):
-    """Array of shape (2,) from a scalar or a pair, each finite and >= 0."""
+def strobe_periods(t, x, omega, t0=0.0, t_transient=0.0, per_period=16, sigma=0.0, omega_stderr=0.0):
+    """x at ``per_period`` equally spaced phases of every whole forcing period: the map's state vectors.
+
+    Row n holds x at t0 + (n + j/P) T, j = 0..P-1, T = 2 pi/omega: the motion
+    over period n, a delay embedding of the stroboscopic map. A period-N
+    response repeats its rows every N periods, whatever its phase.
+
+    Parameters
+    ----------
+    t, x : array_like, shape (N,)
+        The record (any sampling, uneven allowed).
+    omega : float
+        Forcing angular frequency, rad/s.
+    t0 : float
+        A time of forcing phase zero, s.
+    t_transient : float
+        No period starting before this time, s.
+    per_period : int
+        P, phases per period.
+    sigma : float
+        Standard deviation of the white noise on x.
+    omega_stderr : float
+        Standard error of omega (an estimated forcing frequency), rad/s:
+        the instants far from t0 carry its drift, which goes into ``error``.
+
+    Returns
+    -------
+    times : ndarray, shape (M, P)
+        The instants, s.
+    values : ndarray, shape (M, P)
+        x there.
+    noise : ndarray, shape (M, P)
+        Standard deviation of each value's noise.
+    error : ndarray, shape (M, P)
+        Bound of each value's deterministic error (interpolation, and the
+        strobe's drift by 3 standard errors of omega).
+    """
+    t, x = _validate.record(t, x=x)
+    per_period = _validate.count(per_period, "per_period")
+    times = _instants(t, omega, t0, t_transient, np.arange(per_period) * 2 * np.pi / per_period).T
+    values, variance_factor, error = interpolate(t, x, times, sigma)
+    if omega_stderr > 0:
+        slope = np.interp(times, 0.5 * (t[1:] + t[:-1]), np.diff(x) / np.diff(t))
+        centre = 0.5 * (times[0, 0] + times[-1, -1])
+        error = error + np.abs(slope) * np.abs(times - centre) * 3.0 * omega_stderr / omega
+    return times, values, sigma * np.sqrt(variance_factor), error
+
+
+def _per_axis(value, name, dims=2):
+    """Array of shape (dims,) from a scalar or a sequence of dims, each finite and >= 0."""
     v = np.asarray(value, dtype=float)
-    if v.shape not in ((), (2,)) or not np.all(np.isfinite(v) & (v >= 0)):
-        raise ValueError(f"{name} must be a scalar or a pair, finite and >= 0, got {value!r}")
-    return np.broadcast_to(v, (2,))
+    if v.shape not in ((), (dims,)) or not np.all(np.isfinite(v) & (v >= 0)):
+        raise ValueError(f"{name} must be a scalar or {dims} values, finite and >= 0, got {value!r}")
+    return np.broadcast_to(v, (dims,))
 
 
 def distinct_points(points, tol):
@@ -85,29 +181,30 @@ def distinct_points(points, tol):
 
     Two points are neighbours when they differ by at most tol[j] along each
     axis j (a box, i.e. Chebyshev distance after dividing each axis by its
-    tolerance, so axes in different units -- N m and rad -- are each judged on
+    tolerance, so axes in different units -- rad and rad/s -- are each judged on
     their own scale). Clusters are the connected groups of neighbours: a noisy
-    cloud stays one cluster however many points it has, and the result does
+    cloud stays one cluster however many points it has, a closed curve sampled
+    more densely than the tolerance is one cluster too, and the result does
     not depend on the order of the points. The cost grows as N**2, fine for
     maps of a few thousand points.
 
     Parameters
     ----------
-    points : array_like, shape (N, 2)
-        Map points, e.g. one phase of :func:`poincare_map`.
-    tol : float or array_like, shape (2,)
+    points : array_like, shape (N, D)
+        Map points, e.g. one phase of :func:`poincare_map` (D = 2).
+    tol : float or array_like, shape (D,)
         Neighbour tolerance per axis, in the axes' units; a scalar applies to
-        both. 0 means exact equality.
+        all. 0 means exact equality.
 
     Returns
     -------
-    centres : ndarray, shape (C, 2)
+    centres : ndarray, shape (C, D)
         Mean of each cluster, clusters ordered by their first point in `points`.
     counts : ndarray of int, shape (C,)
         Number of points in each cluster.
     """
-    p = _validate.points(points)
-    tol = _per_axis(tol, "tol")
+    p = _points(points)
+    tol = _per_axis(tol, "tol", p.shape[1])
     labels = np.arange(len(p))
     for i in range(len(p)):
         linked = np.unique(labels[np.all(np.abs(p - p[i]) <= tol, axis=1)])
@@ -117,22 +214,239 @@ def distinct_points(points, tol):
     rank = np.argsort(np.argsort(first))  # cluster number in order of first appearance
     cluster = rank[inverse]
     counts = np.bincount(cluster)
-    centres = np.column_stack([np.bincount(cluster, weights=p[:, j]) for j in range(2)])
+    centres = np.column_stack([np.bincount(cluster, weights=p[:, j]) for j in range(p.shape[1])])
     return centres / counts[:, None], counts
 
 
+def _points(points, min_points=1):
+    """Map points as a finite (N, D) float array."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] < 1:
+        raise ValueError(f"points must have shape (N, D), got {p.shape}")
+    if p.shape[0] < min_points:
+        raise ValueError(f"points needs at least {min_points} points, got {p.shape[0]}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points contains non-finite values (NaN or inf)")
+    return p
+
+
+def cloud_tolerance(points, noise=0.0, error=0.0, rtol=1e-6, atol=1e-12):
+    """How far apart (per column) two points of one cloud may lie: noise, interpolation error, rounding.
+
+    The Gaussian extreme (at FALSE_ALARM over all the elements) of the noise
+    of a difference, plus twice the largest interpolation error, plus the
+    rounding floor max(rtol * max|column|, atol).
+
+    Parameters
+    ----------
+    points : array_like, shape (M, D)
+    noise, error : float or array_like, shape (M, D)
+        Noise standard deviation and error bound of each element.
+    rtol, atol : float
+        Rounding floor of exact data.
+
+    Returns
+    -------
+    ndarray, shape (D,)
+    """
+    p = _points(points)
+    noise = np.broadcast_to(np.asarray(noise, dtype=float), p.shape)
+    error = np.broadcast_to(np.asarray(error, dtype=float), p.shape)
+    z = ndtri(1.0 - FALSE_ALARM / (2.0 * p.size))
+    return (z * np.sqrt(2.0) * np.max(noise, axis=0) + 2.0 * np.max(error, axis=0)
+            + np.maximum(rtol * np.max(np.abs(p), axis=0), atol))
+
+
+def period_test(points, noise, error, period, rtol=1e-6, atol=1e-12):
+    """Whether a sequence returns to the same clouds every ``period`` rows, and its spread about them.
+
+    The residuals about the cloud means (rows n mod period) must pass both
+    (i) no residual beyond its Gaussian extreme for the number of residuals
+    (at FALSE_ALARM), after the deterministic allowance (the error bounds
+    and the rounding floor), and (ii) where there is noise, a chi-square
+    test of their sum of squares (at FALSE_ALARM): (i) catches one stray
+    point, (ii) a small regular departure in every point, e.g. two clouds of a
+    period-2 map closer together than the noise.
+
+    Parameters
+    ----------
+    points : ndarray, shape (M, D)
+    noise, error : ndarray, shape (M, D)
+        Noise standard deviation and error bound of each element.
+    period : int
+    rtol, atol : float
+        Rounding floor of exact data, max(rtol * max|column|, atol).
+
+    Returns
+    -------
+    passed : bool
+    spread : ndarray, shape (D,)
+        Per column, the standard deviation of the points about their cloud
+        (M - period degrees of freedom): an estimate of the noise when passed.
+    """
+    p = points
+    n = len(p)
+    floor = np.maximum(rtol * np.max(np.abs(p), axis=0), atol)
+    group = np.arange(n) % period
+    m = np.bincount(group, minlength=period)[group][:, None]
+    mean = np.stack([p[group == k].mean(axis=0) for k in range(period)])
+    residual = p - mean[group]
+    # variance of a residual about its cloud's mean, and the deterministic allowance
+    var_sum = np.stack([np.sum(noise[group == k] ** 2, axis=0) for k in range(period)])
+    variance = noise**2 * (1.0 - 2.0 / m) + var_sum[group] / m**2
+    err_mean = np.stack([error[group == k].mean(axis=0) for k in range(period)])
+    excess = np.maximum(np.abs(residual) - (error + err_mean[group] + floor), 0.0)
+    z = ndtri(1.0 - FALSE_ALARM / (2.0 * residual.size))
+    noisy = variance > 0
+    passed = np.all(excess[~noisy] == 0) and np.all(excess[noisy] <= z * np.sqrt(variance[noisy]))
+    if passed and np.any(noisy):
+        dof = np.sum(np.broadcast_to(1.0 - 1.0 / m, p.shape)[noisy])  # a mean fitted per cloud
+        passed = np.sum(excess[noisy] ** 2 / variance[noisy]) <= chi2.isf(FALSE_ALARM, max(dof, 1.0))
+    spread = np.sqrt(np.sum(residual**2, axis=0) / max(n - period, 1))
+    return bool(passed), spread
+
+
+def find_period(points, noise, error, longest, rtol=1e-6, atol=1e-12):
+    """The smallest period <= ``longest`` (and <= M/2) that :func:`period_test` passes, or None."""
+    for period in range(1, min(len(points) // 2, longest) + 1):
+        if period_test(points, noise, error, period, rtol, atol)[0]:
+            return period
+    return None
+
+
+def _settling(p, scale):
+    """Rank correlation with time of the distance from each row to its nearest return (1..16 rows on)."""
+    n = len(p)
+    horizon = min(16, n // 2)
+    if n < 8 or horizon < 1:
+        return 0.0
+    returns = np.min([np.max(np.abs(p[q : n - horizon + q] - p[: n - horizon]) / scale, axis=1)
+                      for q in range(1, horizon + 1)], axis=0)
+    if np.ptp(returns) == 0:
+        return 0.0
+    return float(spearmanr(np.arange(returns.size), returns)[0])
+
+
+def _components(p, noise):
+    """Scores on the principal components above the noise (at most MAX_COMPONENTS), and their noise variances."""
+    centred = p - p.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    noise_var = np.array([np.mean(noise**2 @ (v**2)) for v in vt[:MAX_COMPONENTS]])
+    variance = s[:MAX_COMPONENTS] ** 2 / len(p)
+    keep = max(1, int(np.sum(variance > SIGNAL_TO_NOISE * noise_var)))
+    return centred @ vt[:keep].T, noise_var[:keep], variance[:keep]
+
+
+def resolution(noise, dof):
+    """RMS departure between periods the chi-square test of :func:`period_test` just detects.
+
+    A departure of RMS delta per element raises the expected sum of squares
+    from dof to dof (1 + delta**2 / sigma**2): the test sees it when that
+    reaches its threshold chi2.isf(FALSE_ALARM, dof).
+    """
+    sigma = np.sqrt(np.mean(np.asarray(noise, dtype=float) ** 2))
+    return float(sigma * np.sqrt(chi2.isf(FALSE_ALARM, max(dof, 1.0)) / max(dof, 1.0) - 1.0))
+
+
+def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=1e-6, atol=1e-12, amplitude=None):
+    """What a stroboscopic sequence says: period-N, quasi-periodic, chaotic or undetermined (why).
+
+    Parameters
+    ----------
+    points : array_like, shape (M, D)
+        One row per forcing period in time order: map points (D = 2) or the
+        state vectors of :func:`strobe_periods` (D = P phases).
+    noise : float or array_like, shape (M, D)
+        Standard deviation of the white noise on each element (0: exact data).
+    error : float or array_like, shape (M, D)
+        Bound of each element's deterministic error (interpolation).
+    max_period : int
+        Largest period N reported as ``period-N``.
+    rtol, atol : float
+        Relative (to the largest |value| of each column) and absolute
+        tolerance of exact data: rounding of the solver and of the clock.
+    amplitude : float, optional
+        Size of the motion, in the points' unit (half its peak-to-peak over
+        a period). With noise, a periodic reading then needs the test to
+        resolve departures between periods of RESOLUTION times it;
+        otherwise the reading is undetermined (noise too large).
+
+    Returns
+    -------
+    dict
+        ``classification`` ("period-N", "quasi-periodic", "chaotic" or
+        "undetermined"); ``period`` (N or None); ``reason`` (why a reading
+        is undetermined, else ""); ``distinct`` (N for period-N, else the
+        number of separate clouds at the noise's tolerance: 1 for a closed
+        curve sampled densely); ``spread`` (per column, the standard
+        deviation about the N clouds for period-N, else None);
+        ``chaos_01`` (K of the 0-1 test with the noise's share removed, when
+        it was run: a non-periodic sequence of at least MIN_POINTS_CHAOS
+        points; else None); ``determinism`` (nearest-neighbour prediction
+        error over that of random neighbours, when run; else None).
+    """
+    p = _points(points)
+    noise = np.broadcast_to(np.asarray(noise, dtype=float), p.shape)
+    error = np.broadcast_to(np.asarray(error, dtype=float), p.shape)
+    max_period = _validate.count(max_period, "max_period")
+    rtol = _validate.nonnegative(rtol, "rtol")
+    atol = _per_axis(atol, "atol", p.shape[1])
+    if not (np.all(np.isfinite(noise)) and np.all(noise >= 0) and np.all(np.isfinite(error)) and np.all(error >= 0)):
+        raise ValueError("noise and error must be finite and >= 0")
+    n = len(p)
+    result = {"classification": "undetermined", "period": None, "reason": "", "distinct": None,
+              "spread": None, "chaos_01": None, "determinism": None}
+    tolerance = cloud_tolerance(p, noise, error, rtol, atol)
+    result["distinct"] = len(distinct_points(p, tolerance)[1])
+    if n < 2:
+        result["reason"] = f"{n} forcing period after the transient: a period needs at least 2"
+        return result
+    # beyond max_period only to say so (up to LONGEST_PERIOD_FACTOR times it)
+    longest = min(n // 2, LONGEST_PERIOD_FACTOR * max_period)
+    period = find_period(p, noise, error, longest, rtol, atol)
+    if period is not None and amplitude is not None:
+        smallest = resolution(noise, p.size - period * p.shape[1])
+        if smallest > RESOLUTION * amplitude:
+            result["reason"] = (f"consistent with period-{period}, but the noise hides any departure between periods "
+                                f"below {smallest:.3g} ({100 * smallest / amplitude:.0f} % of the amplitude): "
+                                "noise too large")
+            return result
+    if period is not None and period <= max_period:
+        return result | {"classification": f"period-{period}", "period": period, "distinct": period,
+                         "spread": period_test(p, noise, error, period, rtol, atol)[1]}
+    if period is not None:
+        result["reason"] = f"periodic with period {period}, above max_period = {max_period}"
+        return result
+    trend = _settling(p, tolerance)
+    if trend < SETTLING_CORRELATION:
+        result["reason"] = (f"still settling at the end of the record: the map points keep approaching an orbit "
+                            f"(rank correlation of their return distance with time {trend:.2f})")
+        return result
+    if n < MIN_POINTS_CHAOS:
+        result["reason"] = (f"not periodic (periods up to {longest} tried); {n} periods after the transient are "
+                            f"too few to tell quasi-periodic from chaotic (the 0-1 test needs {MIN_POINTS_CHAOS})")
+        return result
+    scores, noise_var, variance = _components(p, noise)
+    if variance[0] <= SIGNAL_TO_NOISE * noise_var[0]:
+        result["reason"] = "not periodic, but the map's spread is within the noise: noise too large to tell more"
+        return result
+    rho = determinism(scores)
+    K = zero_one_test(scores[:, 0], noise_variance=noise_var[0])
+    result |= {"chaos_01": K, "determinism": rho}
+    if rho > DETERMINISM_MAX:
+        result["reason"] = (f"not periodic, and no deterministic rule shows above the noise (prediction error "
+                            f"ratio {rho:.2f} > {DETERMINISM_MAX}): noise too large, or the forcing not periodic")
+    elif K >= CHAOTIC_MIN:
+        result["classification"] = "chaotic"
+    elif K <= REGULAR_MAX:
+        result["classification"] = "quasi-periodic"
+    else:
+        result["reason"] = f"not periodic, deterministic, but the 0-1 test is inconclusive (K = {K:.2f})"
+    return result
+
+
 def classify_map(points, noise_sigma=None, max_period=16, rtol=1e-6, atol=1e-12):
-    """Period of a Poincaré map: the smallest p with points[n + p] ~ points[n] for all n.
-
-    Two points match when they differ by at most the tolerance along each
-    axis j,
-
-        tol[j] = max(rtol * max|points[:, j]|, atol[j], K_SIGMA * sqrt(2) * noise_sigma[j]),
-
-    K_SIGMA = 6: six standard deviations of the difference of two points that
-    each carry independent noise of sigma. Periods p are tried up to
-    min(max_period, N // 2), so each of the p points of the orbit is seen at
-    least twice.
+    """:func:`read_map` of map points whose every coordinate carries noise of ``noise_sigma`` per axis.
 
     Parameters
     ----------
@@ -140,50 +454,24 @@ def classify_map(points, noise_sigma=None, max_period=16, rtol=1e-6, atol=1e-12)
         Map points of one phase in time order (``poincare_map(...)[i]``), N >= 2.
     noise_sigma : float or array_like, shape (2,), optional
         Standard deviation of the measurement noise on each axis, in the axes'
-        units (scalar: both axes). E.g. (0, sigma) for (M_w, alpha) with noise
-        on alpha only. Note that a velocity differentiated from a noisy angle
-        carries far more noise than the angle.
-    max_period : int, default 16
-        Largest period tried.
-    rtol : float, default 1e-6
-        Relative tolerance for noise-free data (simulation accuracy).
-    atol : float or array_like, shape (2,), default 1e-12
-        Absolute tolerance per axis, in the axes' units: the floor for a
-        coordinate that is zero up to rounding, where rtol alone would demand
-        exact equality (M_w = M_w0 sin(2 pi n) at phase 0 is ~1e-16, not 0).
+        units (scalar: both axes). E.g. (sigma, 0) for (alpha, alpha_dot) with
+        noise on alpha only. Note that a velocity differentiated from a noisy
+        angle carries far more noise than the angle.
+    max_period, rtol, atol
+        As for :func:`read_map`.
 
     Returns
     -------
     dict
-        ``classification``: "period-1", "period-p" or "not periodic";
-        ``period``: p or None; ``distinct``: number of clusters found by
-        :func:`distinct_points` with the same tolerance; ``tolerance``: the
-        per-axis tolerance, shape (2,); ``spread``: per-axis standard deviation
-        of the points about their orbit point (p means of points n mod p,
-        N - p degrees of freedom), an estimate of noise_sigma, or None when
-        not periodic.
+        :func:`read_map`'s reading, with ``tolerance``: the per-axis
+        tolerance of two points of one cloud (Gaussian extreme of the noise
+        of their difference, plus the rounding floor), shape (2,).
     """
     p = _validate.points(points, min_points=2)
+    sigma = _per_axis(0.0 if noise_sigma is None else noise_sigma, "noise_sigma")
     max_period = _validate.count(max_period, "max_period")
     rtol = _validate.nonnegative(rtol, "rtol")
-    sigma = _per_axis(0.0 if noise_sigma is None else noise_sigma, "noise_sigma")
-    tol = np.maximum.reduce(
-        [rtol * np.max(np.abs(p), axis=0), _per_axis(atol, "atol"), K_SIGMA * np.sqrt(2.0) * sigma]
-    )
-    n = len(p)
-    period = next(
-        (q for q in range(1, min(max_period, n // 2) + 1) if np.all(np.abs(p[q:] - p[:-q]) <= tol)),
-        None,
-    )
-    spread = None
-    if period is not None:
-        phase = np.arange(n) % period
-        orbit = np.array([p[phase == k].mean(axis=0) for k in range(period)])
-        spread = np.sqrt(np.sum((p - orbit[phase]) ** 2, axis=0) / (n - period))
-    return {
-        "classification": "not periodic" if period is None else f"period-{period}",
-        "period": period,
-        "distinct": len(distinct_points(p, tol)[1]),
-        "tolerance": tol,
-        "spread": spread,
-    }
+    atol = _per_axis(atol, "atol")
+    noise = np.broadcast_to(sigma, p.shape)
+    reading = read_map(p, noise, 0.0, max_period, rtol, atol)
+    return reading | {"tolerance": cloud_tolerance(p, noise, 0.0, rtol, atol)}

@@ -3,22 +3,31 @@
 :func:`analyze` turns a record of moment and angle (simulated or measured)
 into the quantities the paper reads off its pictures by eye: the Lissajous
 loop area, the harmonics of the response, the reading of the stroboscopic
-Poincaré map and the 0-1 test for chaos. The result is plain JSON, the
-output of ``phaseplane analyze --json``.
+Poincaré map and the 0-1 test for chaos. What a measured record leaves open
+it finds from the record itself, and reports the value used: the forcing
+frequency (from the input moment), the end of the transient (where the
+stroboscopic sequence stops drifting) and the noise level (from the
+samples' scatter). The result is plain JSON, the output of
+``phaseplane analyze --json``.
 """
 
 import math
 
+import numpy as np
 
 from .. import _validate
-from .chaos import zero_one_test
+from .forcing import forcing_frequency
 from .harmonics import harmonics, thd
 from .lissajous import ellipse_area, loop_area_per_cycle
-from .poincare import classify_map, poincare_map
+from .poincare import read_map, strobe_periods
+from .sampling import derivative, interpolate, noise_level
+from .transient import settled_from
 
-# The 0-1 test needs this many map points to say anything (Gottwald and
-# Melbourne advise about a thousand for a firm answer).
-MIN_POINTS_CHAOS = 100
+# Phases per forcing period of the map's state vectors (fewer when the record
+# has fewer than two samples per phase: then the phases' noise is independent).
+PHASES_PER_PERIOD = 16
+# A given omega farther than this many standard errors from the input's own is warned about.
+OMEGA_WARNING_SIGMAS = 5.0
 
 
 def _wrap(angle):
@@ -26,61 +35,136 @@ def _wrap(angle):
     return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
-def analyze(t, M_w, alpha, omega, t_transient=0.0, noise_sigma=None, n_harmonics=10, max_period=16):
-    """Phase-plane readings of a record forced at ``omega``.
+def _forcing(t, M_w, omega):
+    """(omega used, its standard error, warnings): the given omega checked against the input's, or the input's."""
+    try:
+        estimate = forcing_frequency(t, M_w)
+    except ValueError as e:
+        if omega is None:
+            raise ValueError(f"omega not given and not found in the input: {e}") from None
+        return _validate.positive(omega, "omega"), 0.0, []
+    if omega is None:
+        return estimate.omega, estimate.omega_stderr, []
+    omega = _validate.positive(omega, "omega")
+    allowed = max(OMEGA_WARNING_SIGMAS * estimate.omega_stderr, 1e-9 * omega)
+    if abs(omega - estimate.omega) <= allowed:
+        return omega, 0.0, []
+    return omega, 0.0, [f"omega = {omega:.9g} rad/s was given, but the input moment's frequency is "
+                        f"{estimate.omega:.9g} +- {estimate.omega_stderr:.2g} rad/s"]
+
+
+def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_harmonics=10, max_period=16,
+            alpha_dot=None):
+    """Phase-plane readings of a periodically forced record.
 
     Parameters
     ----------
     t : array_like
-        Sample times, s, strictly increasing.
+        Sample times, s, strictly increasing; any step, uneven allowed, any
+        clock origin.
     M_w : array_like
         Input moment, N.m (its first harmonic is the phase reference).
     alpha : array_like
         Response angle, rad.
-    omega : float
-        Forcing angular frequency, rad/s.
-    t_transient : float
+    omega : float, optional
+        Forcing angular frequency, rad/s. Default: estimated from M_w
+        (:func:`phaseplane.analysis.forcing.forcing_frequency`); a given
+        value that disagrees with M_w is kept and warned about.
+    t_transient : float, optional
         Samples before this time (s) are the transient and are left out.
+        Default: found where the stroboscopic sequence settles
+        (:func:`phaseplane.analysis.transient.settled_from`).
     noise_sigma : float, optional
-        Standard deviation of the measurement noise on ``alpha`` (rad); it
-        sets the tolerance of the Poincaré-map reading.
+        Standard deviation of the white measurement noise on ``alpha``
+        (rad); it sets the tolerance of the Poincaré-map reading. Default:
+        estimated from the record (:func:`phaseplane.analysis.sampling.noise_level`);
+        0 declares the record exact.
     n_harmonics : int
-        Number of harmonics reported.
+        Harmonics of omega reported (for a period-N response N times as
+        many components, at multiples of omega/N).
     max_period : int
-        Largest period the map reading tries.
+        Largest period the map reading reports.
+    alpha_dot : array_like, optional
+        Angular velocity, rad/s, for the map's points; default: estimated
+        from alpha (:func:`phaseplane.analysis.sampling.derivative`).
 
     Returns
     -------
     dict
-        ``loop_area`` (J per cycle, the closed integral of M_w d(alpha)),
-        ``loop_area_first_harmonic`` (pi*M_1*B_1*sin(lag_1), equal to the loop
-        area for a sinusoidal M_w), ``first_harmonic`` {``amplitude`` rad,
-        ``phase`` = lag of alpha behind M_w, rad}, ``harmonics`` {``amplitude``,
-        ``phase``} lists for harmonics 1..n, ``thd``, ``mean``, ``poincare``
-        {``points`` [[M_w, alpha], ...], ``distinct``, ``classification``,
-        ``period``}, ``chaos_01`` (K in [0, 1], or None with fewer than
-        MIN_POINTS_CHAOS map points).
+        ``omega`` (rad/s, used), ``omega_stderr`` (rad/s; 0 when given),
+        ``t_transient`` (s, used), ``noise_sigma`` (rad, used), ``warnings``
+        (list of str); ``loop_area`` (J per forcing cycle, the closed
+        integral of M_w d(alpha)), ``loop_area_first_harmonic``
+        (pi*M_1*B_1*sin(lag_1), equal to the loop area for a sinusoidal
+        M_w), ``first_harmonic`` {``amplitude`` rad, ``phase`` = lag of alpha
+        behind M_w at omega, rad}, ``harmonics`` {``frequency`` rad/s (k
+        omega/N, N the map's period or 1), ``amplitude``, ``phase`` (lag
+        behind the forcing's phase times k/N)}, ``thd`` (all components but
+        the one at omega, over it: sub-harmonics count), ``mean``;
+        ``poincare`` {``points`` [[alpha rad, alpha_dot rad/s], ...] at
+        forcing phase 0 of each steady period, ``t0`` (s, an instant of
+        phase 0), ``classification`` ("period-N", "quasi-periodic",
+        "chaotic" or "undetermined"), ``reason`` (why undetermined, else
+        ""), ``period`` (N or None), ``distinct`` (N for period-N, else the
+        separate clouds at the noise's tolerance), ``determinism``};
+        ``chaos_01`` (K of the noise-corrected 0-1 test, run on a map that
+        is not periodic and has at least 100 points; else None).
     """
     t, M_w, alpha = _validate.record(t, M_w=M_w, alpha=alpha)
-    omega = _validate.positive(omega, "omega")
+    if alpha_dot is not None:
+        alpha_dot = _validate.same_length(3, t=t, alpha_dot=alpha_dot)[1]
+    n_harmonics = _validate.count(n_harmonics, "n_harmonics")
+    max_period = _validate.count(max_period, "max_period")
+    omega, omega_stderr, warnings = _forcing(t, M_w, omega)
+    period = 2.0 * np.pi / omega
+    per_period = int(min(PHASES_PER_PERIOD, period / np.median(np.diff(t)) // 2))
+    if per_period < 1:
+        raise ValueError(f"the record has fewer than 2 samples per forcing period ({period:g} s): "
+                         "it cannot be read at the forcing's phases")
+    # phase reference: the input's first harmonic over the record's whole periods
+    t0 = harmonics(t, M_w, omega, n=1, t_transient=t[0]).phase_lag[0] / omega
+    sigma = noise_level(t, alpha) if noise_sigma is None else _validate.nonnegative(noise_sigma, "noise_sigma")
+    if t_transient is None:
+        times, values, noise, error = strobe_periods(t, alpha, omega, t0, t[0], per_period, sigma, omega_stderr)
+        first = settled_from(values, noise, error, max_period)
+        times, values, noise, error = times[first:], values[first:], noise[first:], error[first:]
+        t_transient = float(times[0, 0]) if first else float(t[0])
+    else:
+        t_transient = _validate.finite(t_transient, "t_transient")
+        times, values, noise, error = strobe_periods(t, alpha, omega, t0, t_transient, per_period, sigma,
+                                                     omega_stderr)
+    # the motion's size: its mean course over a period, the noise averaged out
+    reading = read_map(values, noise, error, max_period, amplitude=0.5 * float(np.ptp(values.mean(axis=0))))
+    N = reading["period"] or 1
     forcing = harmonics(t, M_w, omega, n=1, t_transient=t_transient)
-    response = harmonics(t, alpha, omega, n=n_harmonics, t_transient=t_transient)
+    response = harmonics(t, alpha, omega / N, n=N * n_harmonics, t_transient=t_transient)
     # Phases relative to the forcing's first harmonic, so that a measured
     # record with an unknown time origin reads the same as a simulation.
     lag_M = forcing.phase_lag[0]
-    B1, lag1 = response.amplitude[0], _wrap(response.phase_lag[0] - lag_M)
-    lags = [_wrap(p - (k + 1) * lag_M) for k, p in enumerate(response.phase_lag)]
-    strobe = poincare_map(t, M_w, alpha, omega, t_transient=t_transient, t0=lag_M / omega)[0]
-    reading = classify_map(strobe, noise_sigma=(0.0, noise_sigma or 0.0), max_period=max_period)
+    order = np.arange(1, N * n_harmonics + 1)
+    lags = [_wrap(p - k / N * lag_M) for k, p in zip(order, response.phase_lag)]
+    B1, lag1 = float(response.amplitude[N - 1]), lags[N - 1]
+    strobe = times[:, 0]
+    if alpha_dot is None:
+        velocity = derivative(t, alpha, strobe, sigma, scale_time=1.0 / omega)[0]
+    else:
+        velocity = interpolate(t, alpha_dot, strobe)[0]
     return {
-        "loop_area": float(loop_area_per_cycle(t, M_w, alpha, omega, t_transient)),
+        "omega": float(omega),
+        "omega_stderr": float(omega_stderr),
+        "t_transient": t_transient,
+        "noise_sigma": float(sigma),
+        "warnings": warnings,
+        "loop_area": float(loop_area_per_cycle(t, M_w, alpha, omega / N, t_transient) / N),
         "loop_area_first_harmonic": ellipse_area(forcing.amplitude[0], B1, lag1),
-        "first_harmonic": {"amplitude": float(B1), "phase": lag1},
-        "harmonics": {"amplitude": [float(a) for a in response.amplitude], "phase": lags},
-        "thd": float(thd(response.amplitude)),
+        "first_harmonic": {"amplitude": B1, "phase": lag1},
+        "harmonics": {"frequency": [float(k * omega / N) for k in order],
+                      "amplitude": [float(a) for a in response.amplitude], "phase": lags},
+        "thd": float(thd(response.amplitude, fundamental=N)),
         "mean": float(response.mean),
-        "poincare": {"points": strobe.tolist(), "distinct": reading["distinct"],
-                     "classification": reading["classification"], "period": reading["period"]},
-        "chaos_01": (float(zero_one_test(strobe[:, 1])) if len(strobe) >= MIN_POINTS_CHAOS else None),
+        "poincare": {"points": np.column_stack([values[:, 0], velocity]).tolist(), "t0": float(t0),
+                     "classification": reading["classification"], "reason": reading["reason"],
+                     "period": reading["period"], "distinct": reading["distinct"],
+                     "determinism": reading["determinism"]},
+        "chaos_01": reading["chaos_01"],
     }
-

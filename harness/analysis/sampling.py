@@ -1,0 +1,160 @@
+"""A sampled signal between its samples: noise level, interpolation and its error, derivative.
+
+What a reading of a measured record needs to know about its samples: how
+much white measurement noise they carry (:func:`noise_level`), the value at
+any instant with what that value may be wrong by (:func:`interpolate`), and
+the rate of change at an instant without amplifying the noise beyond need
+(:func:`derivative`). All work on uneven time stamps.
+"""
+
+import numpy as np
+
+from .. import _validate
+
+# MAD of a Gaussian sample = 0.6745 sigma.
+MAD_TO_SIGMA = 1.0 / 0.6745
+# Pseudo-residuals beyond this many robust sigmas are kinks of the signal
+# (stick, impact), not noise, and are left out of the noise level.
+OUTLIER_SIGMAS = 5.0
+# Second differences within this many of their noise standard deviations are
+# taken as noise when bounding the interpolation error.
+CURVATURE_NOISE_SIGMAS = 3.0
+
+
+def _neighbour_weights(t):
+    """Weights (a, b) of x[i-1] and x[i+1] interpolating linearly to t[i], i = 1..N-2."""
+    a = (t[2:] - t[1:-1]) / (t[2:] - t[:-2])
+    return a, 1.0 - a
+
+
+def noise_level(t, x):
+    """Standard deviation of white noise on x, from the pseudo-residuals of its samples.
+
+    Each interior sample is compared with the straight line through its two
+    neighbours (Gasser, Sroka and Jennen-Steinmetz 1986): e_i = a x[i-1] +
+    b x[i+1] - x[i], scaled by 1/sqrt(1 + a**2 + b**2) so that white noise
+    of sigma gives pseudo-residuals of sigma. A smooth signal adds only its
+    curvature, ~dt**2 x''/2 per sample; kinks (stick-slip, impacts) are
+    outliers and are left out. The level is the RMS of the pseudo-residuals
+    within OUTLIER_SIGMAS of a robust (median) first estimate.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times, s, strictly increasing, N >= 3.
+    x : array_like, shape (N,)
+        Signal, any unit.
+
+    Returns
+    -------
+    float
+        The noise standard deviation, unit of x; for a noise-free record the
+        size of what linear interpolation between samples misses.
+    """
+    t, x = _validate.record(t, x=x)
+    a, b = _neighbour_weights(t)
+    e = np.abs(a * x[:-2] + b * x[2:] - x[1:-1]) / np.sqrt(1.0 + a**2 + b**2)
+    robust = MAD_TO_SIGMA * np.median(e)
+    inside = e[e <= OUTLIER_SIGMAS * robust]
+    return float(np.sqrt(np.mean(inside**2))) if inside.size else 0.0
+
+
+def _curvature(t, x, sigma):
+    """|x''| at each sample beyond what noise of sigma explains (0 at the two ends' neighbours)."""
+    h_left, h_right = np.diff(t)[:-1], np.diff(t)[1:]
+    # second divided difference: weights of x[i-1], x[i], x[i+1]
+    w = 2.0 / np.stack([h_left * (h_left + h_right), -h_left * h_right, h_right * (h_left + h_right)])
+    second = w[0] * x[:-2] + w[1] * x[1:-1] + w[2] * x[2:]
+    excess = np.maximum(np.abs(second) - CURVATURE_NOISE_SIGMAS * sigma * np.sqrt(np.sum(w**2, axis=0)), 0.0)
+    return np.concatenate([[excess[0]], excess, [excess[-1]]])
+
+
+def interpolate(t, x, times, sigma=0.0):
+    """x at any instants by linear interpolation, with the variance of its noise and a bound of its error.
+
+    Linear interpolation does not overshoot at the kinks of stick-slip or
+    freeplay motion. Its error at t_i + w dt (0 <= w <= 1) is w (1 - w)
+    dt**2 |x''| / 2 on a smooth stretch and at most w (1 - w) dt |jump of
+    x'| across a kink; the bound returned, 2 w (1 - w) dt**2 max|x''| over
+    the two samples, from their second divided differences in excess of the
+    noise, covers both. Where the instants fall on samples it is 0.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times, s, strictly increasing, N >= 3.
+    x : array_like, shape (N,)
+        Signal.
+    times : array_like
+        Instants, s, inside [t[0], t[-1]] (outside: the end values).
+    sigma : float
+        Standard deviation of white noise on the samples, unit of x.
+
+    Returns
+    -------
+    values : ndarray, shape of ``times``
+    variance_factor : ndarray
+        (1 - w)**2 + w**2: the noise variance of each value is sigma**2 times it.
+    error : ndarray
+        Bound of the interpolation error (noise aside), unit of x.
+    """
+    t, x = _validate.record(t, x=x)
+    times = np.asarray(times, dtype=float)
+    i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
+    dt = t[i + 1] - t[i]
+    w = np.clip((times - t[i]) / dt, 0.0, 1.0)
+    curvature = _curvature(t, x, sigma)
+    values = (1.0 - w) * x[i] + w * x[i + 1]
+    error = 2.0 * w * (1.0 - w) * dt**2 * np.maximum(curvature[i], curvature[i + 1])
+    return values, (1.0 - w) ** 2 + w**2, error
+
+
+def derivative(t, x, times, sigma=0.0, scale_time=None):
+    """dx/dt at instants by local quadratic least squares, its window set by the noise.
+
+    Around each instant the samples within +-h are fitted by a parabola in
+    time; its slope at the instant is the estimate. With no noise h spans
+    the nearest samples (central differences on uneven steps); with noise
+    h grows as (sigma**2 dt)**(1/7), the balance of the fit's noise,
+    1.5 sigma**2 dt / h**3, against its bias h**2 x'''/10 for x''' ~
+    x_scale / scale_time**3, and is at most scale_time / 2.
+
+    Parameters
+    ----------
+    t, x : array_like, shape (N,)
+        Samples, as for :func:`interpolate`.
+    times : array_like, shape (K,)
+        Instants, s.
+    sigma : float
+        Noise standard deviation on x.
+    scale_time : float, optional
+        Time over which x changes by its own size, s (e.g. 1/omega of the
+        forcing); default: the record's length / 10.
+
+    Returns
+    -------
+    slope : ndarray, shape (K,)
+        dx/dt, unit of x per s.
+    noise : ndarray, shape (K,)
+        Standard deviation of the slope's noise (sigma times the norm of the
+        fit's weights).
+    """
+    t, x = _validate.record(t, x=x)
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    dt = float(np.median(np.diff(t)))
+    tau = (t[-1] - t[0]) / 10.0 if scale_time is None else _validate.positive(scale_time, "scale_time")
+    size = 0.5 * np.ptp(x) or 1.0
+    h = (112.5 * sigma**2 * dt * tau**6 / size**2) ** (1.0 / 7.0) if sigma > 0 else 0.0
+    h = min(max(h, 1.01 * dt), 0.5 * tau)
+    slope, noise = np.empty(times.size), np.empty(times.size)
+    lo = np.searchsorted(t, times - h, side="left")
+    hi = np.searchsorted(t, times + h, side="right")
+    for k, (a, b) in enumerate(zip(lo, hi)):
+        # at least three samples, nearest first, for a parabola
+        a, b = min(a, max(0, b - 3)), max(b, min(t.size, a + 3))
+        u = t[a:b] - times[k]
+        design = np.column_stack([np.ones_like(u), u, u**2])
+        weights = np.linalg.pinv(design)[1]  # slope = weights @ x
+        slope[k] = weights @ x[a:b]
+        noise[k] = sigma * np.sqrt(weights @ weights)
+    return slope, noise
