@@ -19,7 +19,7 @@ from .. import _validate
 # Harmonics of omega fitted with the fundamental: an input clipped by the
 # generator's freeplay (luz_gen) or distorted by the drive is periodic, not
 # sinusoidal, and its overtones would otherwise count as noise.
-N_HARMONICS = 3
+N_HARMONICS = 10
 # Zero padding of the FFT: the coarse peak lies within 1/8 of a Rayleigh
 # bin 2 pi / span, well inside the fit's basin of convergence.
 PADDING = 4
@@ -107,7 +107,7 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30):
         Sample times, s, strictly increasing.
     M : array_like, shape (N,)
         Input moment, N.m (any unit): periodic, at least two periods.
-    n_harmonics : int, default 3
+    n_harmonics : int, default 10
         Harmonics of omega fitted with the fundamental.
     max_iterations : int, default 30
         Gauss-Newton iterations at most (a few suffice).

@@ -28,6 +28,10 @@ from .. import _validate
 from .chaos import determinism, zero_one_test
 from .sampling import interpolate
 
+# Tolerance of exact data, relative to a column's largest |value| and
+# absolute: a return closer than this is the same point. Far above the exact
+# solver's rounding (~1e-12); what a transient leaves below it is settled.
+RTOL, ATOL = 1e-5, 1e-12
 # Probability that noise alone fails the period test of a truly periodic
 # sequence: the threshold of the chi-square test and, shared over all the
 # residuals, of the largest one.
@@ -230,7 +234,7 @@ def _points(points, min_points=1):
     return p
 
 
-def cloud_tolerance(points, noise=0.0, error=0.0, rtol=1e-6, atol=1e-12):
+def cloud_tolerance(points, noise=0.0, error=0.0, rtol=RTOL, atol=ATOL):
     """How far apart (per column) two points of one cloud may lie: noise, interpolation error, rounding.
 
     The Gaussian extreme (at FALSE_ALARM over all the elements) of the noise
@@ -257,16 +261,65 @@ def cloud_tolerance(points, noise=0.0, error=0.0, rtol=1e-6, atol=1e-12):
             + np.maximum(rtol * np.max(np.abs(p), axis=0), atol))
 
 
-def period_test(points, noise, error, period, rtol=1e-6, atol=1e-12):
-    """Whether a sequence returns to the same clouds every ``period`` rows, and its spread about them.
+def _return_threshold(pairs, periods, columns):
+    """Threshold of the sum of squared normalised return differences, and its expectation.
 
-    The residuals about the cloud means (rows n mod period) must pass both
-    (i) no residual beyond its Gaussian extreme for the number of residuals
-    (at FALSE_ALARM), after the deterministic allowance (the error bounds
-    and the rounding floor), and (ii) where there is noise, a chi-square
-    test of their sum of squares (at FALSE_ALARM): (i) catches one stray
-    point, (ii) a small regular departure in every point, e.g. two clouds of a
-    period-2 map closer together than the noise.
+    Along a chain of m returns the m - 1 differences of white noise are
+    correlated (neighbours share a point): their normalised sum of squares
+    has mean m - 1 and variance 3 m - 4. Summed over the chains it is
+    matched to a scaled chi-square g chi2(h) (Satterthwaite), g = var / (2
+    mean), h = 2 mean**2 / var; the threshold is its FALSE_ALARM quantile.
+    """
+    mean = float(pairs)
+    variance = max(3.0 * pairs - periods * columns, 1.0)
+    g, h = variance / (2.0 * mean), 2.0 * mean**2 / variance
+    return g * chi2.isf(FALSE_ALARM, h), mean
+
+
+def _drifts(p, noise, error, floor, period):
+    """Whether some cloud drifts along its returns: the regression slope of each chain of returns.
+
+    A quasi-periodic orbit comes close to itself after some periods but
+    its returns creep along the curve, each by the same small step; a
+    transient creeps towards its orbit. Over a chain of m returns the creep
+    adds up to (m - 1) slope, which is tested against its noise (standard
+    deviation sigma (m - 1) / sqrt(sum (n - mean n)**2)) in a chi-square
+    test over the chains and columns (at FALSE_ALARM), beyond what bounded
+    interpolation errors can mimic (3 max(error)) and what the rounding
+    floor allows each return ((m - 1) floor). Chains of fewer than 3
+    returns are not tested.
+    """
+    statistic, dof = 0.0, 0
+    for k in range(period):
+        chain = p[k::period]
+        m = len(chain)
+        if m < 3:
+            continue
+        n = np.arange(m) - 0.5 * (m - 1)
+        creep = np.abs(n @ (chain - chain.mean(axis=0))) / (n @ n) * (m - 1)
+        excess = np.maximum(creep - (3.0 * np.max(error[k::period], axis=0) + (m - 1) * floor), 0.0)
+        sd = np.sqrt(np.mean(noise[k::period] ** 2, axis=0) / (n @ n)) * (m - 1)
+        if np.any(excess[sd == 0] > 0):
+            return True
+        statistic += float(np.sum((excess[sd > 0] / sd[sd > 0]) ** 2))
+        dof += int(np.sum(sd > 0))
+    return dof > 0 and statistic > chi2.isf(FALSE_ALARM, dof)
+
+
+def period_test(points, noise, error, period, rtol=RTOL, atol=ATOL):
+    """Whether a sequence returns to the same cloud every ``period`` rows, and its spread about the clouds.
+
+    Every return is compared with the point it returns to, d_n = x[n +
+    period] - x[n] (no cloud means fitted, so a transient or a drift cannot
+    hide in them). The differences must pass both (i) none beyond its
+    Gaussian extreme for the number of differences (at FALSE_ALARM), after
+    the deterministic allowance (the two points' error bounds and the
+    rounding floor), (ii) where there is noise, a test of their sum of
+    squares (at FALSE_ALARM, :func:`_return_threshold`), and (iii) no cloud
+    drifts along its returns (:func:`_drifts`): (i) catches one stray
+    point, (ii) a small regular departure in every return, e.g. the two
+    clouds of a period-2 map closer together than the noise, (iii) the
+    creep of a quasi-periodic orbit's near-returns or of a transient.
 
     Parameters
     ----------
@@ -281,32 +334,28 @@ def period_test(points, noise, error, period, rtol=1e-6, atol=1e-12):
     -------
     passed : bool
     spread : ndarray, shape (D,)
-        Per column, the standard deviation of the points about their cloud
-        (M - period degrees of freedom): an estimate of the noise when passed.
+        Per column, the standard deviation of the points about their cloud's
+        mean (M - period degrees of freedom): an estimate of the noise when passed.
     """
     p = points
-    n = len(p)
     floor = np.maximum(rtol * np.max(np.abs(p), axis=0), atol)
-    group = np.arange(n) % period
-    m = np.bincount(group, minlength=period)[group][:, None]
-    mean = np.stack([p[group == k].mean(axis=0) for k in range(period)])
-    residual = p - mean[group]
-    # variance of a residual about its cloud's mean, and the deterministic allowance
-    var_sum = np.stack([np.sum(noise[group == k] ** 2, axis=0) for k in range(period)])
-    variance = noise**2 * (1.0 - 2.0 / m) + var_sum[group] / m**2
-    err_mean = np.stack([error[group == k].mean(axis=0) for k in range(period)])
-    excess = np.maximum(np.abs(residual) - (error + err_mean[group] + floor), 0.0)
-    z = ndtri(1.0 - FALSE_ALARM / (2.0 * residual.size))
+    difference = p[period:] - p[:-period]
+    variance = noise[period:] ** 2 + noise[:-period] ** 2
+    excess = np.maximum(np.abs(difference) - (error[period:] + error[:-period] + floor), 0.0)
+    z = ndtri(1.0 - FALSE_ALARM / (2.0 * difference.size))
     noisy = variance > 0
     passed = np.all(excess[~noisy] == 0) and np.all(excess[noisy] <= z * np.sqrt(variance[noisy]))
     if passed and np.any(noisy):
-        dof = np.sum(np.broadcast_to(1.0 - 1.0 / m, p.shape)[noisy])  # a mean fitted per cloud
-        passed = np.sum(excess[noisy] ** 2 / variance[noisy]) <= chi2.isf(FALSE_ALARM, max(dof, 1.0))
-    spread = np.sqrt(np.sum(residual**2, axis=0) / max(n - period, 1))
+        threshold, _ = _return_threshold(np.sum(noisy), period, p.shape[1])
+        passed = np.sum(excess[noisy] ** 2 / variance[noisy]) <= threshold
+    passed = passed and not _drifts(p, noise, error, floor, period)
+    group = np.arange(len(p)) % period
+    mean = np.stack([p[group == k].mean(axis=0) for k in range(period)])
+    spread = np.sqrt(np.sum((p - mean[group]) ** 2, axis=0) / max(len(p) - period, 1))
     return bool(passed), spread
 
 
-def find_period(points, noise, error, longest, rtol=1e-6, atol=1e-12):
+def find_period(points, noise, error, longest, rtol=RTOL, atol=ATOL):
     """The smallest period <= ``longest`` (and <= M/2) that :func:`period_test` passes, or None."""
     for period in range(1, min(len(points) // 2, longest) + 1):
         if period_test(points, noise, error, period, rtol, atol)[0]:
@@ -314,17 +363,23 @@ def find_period(points, noise, error, longest, rtol=1e-6, atol=1e-12):
     return None
 
 
-def _settling(p, scale):
-    """Rank correlation with time of the distance from each row to its nearest return (1..16 rows on)."""
+def settling(p, scale):
+    """The most negative rank correlation with time of two distances that a settling sequence shrinks.
+
+    (i) From each row to its nearest return 1..16 rows on (an approach to a
+    periodic orbit), and (ii) from each row to the centroid of the last
+    half (a spiral into a point or onto a curve). A stationary
+    sequence, periodic, quasi-periodic or chaotic, gives ~0 for both.
+    """
     n = len(p)
     horizon = min(16, n // 2)
-    if n < 8 or horizon < 1:
+    if n < 8:
         return 0.0
     returns = np.min([np.max(np.abs(p[q : n - horizon + q] - p[: n - horizon]) / scale, axis=1)
                       for q in range(1, horizon + 1)], axis=0)
-    if np.ptp(returns) == 0:
-        return 0.0
-    return float(spearmanr(np.arange(returns.size), returns)[0])
+    centre = np.sqrt(np.mean(((p - p[n // 2 :].mean(axis=0)) / scale) ** 2, axis=1))
+    trends = [spearmanr(np.arange(d.size), d)[0] for d in (returns, centre) if np.ptp(d) > 0]
+    return float(min(trends, default=0.0))
 
 
 def _components(p, noise):
@@ -337,18 +392,21 @@ def _components(p, noise):
     return centred @ vt[:keep].T, noise_var[:keep], variance[:keep]
 
 
-def resolution(noise, dof):
-    """RMS departure between periods the chi-square test of :func:`period_test` just detects.
+def resolution(noise, period):
+    """RMS departure between returns that the sum-of-squares test of :func:`period_test` just detects.
 
-    A departure of RMS delta per element raises the expected sum of squares
-    from dof to dof (1 + delta**2 / sigma**2): the test sees it when that
-    reaches its threshold chi2.isf(FALSE_ALARM, dof).
+    A departure of RMS delta in every return difference raises the expected
+    normalised sum of squares by delta**2 / (2 sigma**2) per difference: the
+    test sees it when that reaches its threshold.
     """
-    sigma = np.sqrt(np.mean(np.asarray(noise, dtype=float) ** 2))
-    return float(sigma * np.sqrt(chi2.isf(FALSE_ALARM, max(dof, 1.0)) / max(dof, 1.0) - 1.0))
+    noise = np.asarray(noise, dtype=float)
+    pairs = (noise.shape[0] - period) * noise.shape[1]
+    threshold, mean = _return_threshold(pairs, period, noise.shape[1])
+    sigma = np.sqrt(np.mean(noise**2))
+    return float(sigma * np.sqrt(2.0 * max(threshold / mean - 1.0, 0.0)))
 
 
-def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=1e-6, atol=1e-12, amplitude=None):
+def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, amplitude=None):
     """What a stroboscopic sequence says: period-N, quasi-periodic, chaotic or undetermined (why).
 
     Parameters
@@ -404,48 +462,49 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=1e-6, atol=1e-12,
     # beyond max_period only to say so (up to LONGEST_PERIOD_FACTOR times it)
     longest = min(n // 2, LONGEST_PERIOD_FACTOR * max_period)
     period = find_period(p, noise, error, longest, rtol, atol)
-    if period is not None and amplitude is not None:
-        smallest = resolution(noise, p.size - period * p.shape[1])
-        if smallest > RESOLUTION * amplitude:
-            result["reason"] = (f"consistent with period-{period}, but the noise hides any departure between periods "
-                                f"below {smallest:.3g} ({100 * smallest / amplitude:.0f} % of the amplitude): "
-                                "noise too large")
-            return result
-    if period is not None and period <= max_period:
-        return result | {"classification": f"period-{period}", "period": period, "distinct": period,
-                         "spread": period_test(p, noise, error, period, rtol, atol)[1]}
+    hidden = ""
     if period is not None:
-        result["reason"] = f"periodic with period {period}, above max_period = {max_period}"
-        return result
-    trend = _settling(p, tolerance)
+        smallest = 0.0 if amplitude is None else resolution(noise, period)
+        # beyond max_period only N separate clouds tell a long period from a
+        # quasi-periodic orbit's near-return (whose clouds line a curve)
+        separate = period <= max_period or result["distinct"] == period
+        if smallest <= RESOLUTION * (amplitude or 0.0) and separate:
+            if period > max_period:
+                return result | {"reason": f"periodic with period {period}, above max_period = {max_period}"}
+            return result | {"classification": f"period-{period}", "period": period, "distinct": period,
+                             "spread": period_test(p, noise, error, period, rtol, atol)[1]}
+        # a return within a noise this large proves little: read on as if not periodic
+        if separate:
+            hidden = (f"; consistent with period-{period}, but the noise hides any departure between periods "
+                      f"below {smallest:.3g} ({100 * smallest / amplitude:.0f} % of the amplitude): noise too large")
+    trend = settling(p, tolerance)
     if trend < SETTLING_CORRELATION:
-        result["reason"] = (f"still settling at the end of the record: the map points keep approaching an orbit "
-                            f"(rank correlation of their return distance with time {trend:.2f})")
-        return result
+        return result | {"reason": "still settling at the end of the record: the map points keep approaching an "
+                                   f"orbit (rank correlation of their return distance with time {trend:.2f})"}
     if n < MIN_POINTS_CHAOS:
-        result["reason"] = (f"not periodic (periods up to {longest} tried); {n} periods after the transient are "
-                            f"too few to tell quasi-periodic from chaotic (the 0-1 test needs {MIN_POINTS_CHAOS})")
-        return result
+        return result | {"reason": f"not periodic (periods up to {longest} tried); {n} periods after the transient "
+                                   "are too few to tell quasi-periodic from chaotic (the 0-1 test needs "
+                                   f"{MIN_POINTS_CHAOS}){hidden}"}
     scores, noise_var, variance = _components(p, noise)
     if variance[0] <= SIGNAL_TO_NOISE * noise_var[0]:
-        result["reason"] = "not periodic, but the map's spread is within the noise: noise too large to tell more"
-        return result
+        return result | {"reason": f"not periodic, and the map's spread is within the noise: noise too large{hidden}"}
     rho = determinism(scores)
     K = zero_one_test(scores[:, 0], noise_variance=noise_var[0])
     result |= {"chaos_01": K, "determinism": rho}
     if rho > DETERMINISM_MAX:
         result["reason"] = (f"not periodic, and no deterministic rule shows above the noise (prediction error "
-                            f"ratio {rho:.2f} > {DETERMINISM_MAX}): noise too large, or the forcing not periodic")
+                            f"ratio {rho:.2f} > {DETERMINISM_MAX}): noise too large, or the forcing not periodic"
+                            f"{hidden}")
     elif K >= CHAOTIC_MIN:
         result["classification"] = "chaotic"
     elif K <= REGULAR_MAX:
         result["classification"] = "quasi-periodic"
     else:
-        result["reason"] = f"not periodic, deterministic, but the 0-1 test is inconclusive (K = {K:.2f})"
+        result["reason"] = f"not periodic, deterministic, but the 0-1 test is inconclusive (K = {K:.2f}){hidden}"
     return result
 
 
-def classify_map(points, noise_sigma=None, max_period=16, rtol=1e-6, atol=1e-12):
+def classify_map(points, noise_sigma=None, max_period=16, rtol=RTOL, atol=ATOL):
     """:func:`read_map` of map points whose every coordinate carries noise of ``noise_sigma`` per axis.
 
     Parameters

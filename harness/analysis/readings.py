@@ -19,13 +19,13 @@ from .. import _validate
 from .forcing import forcing_frequency
 from .harmonics import harmonics, thd
 from .lissajous import ellipse_area, loop_area_per_cycle
-from .poincare import read_map, strobe_periods
+from .poincare import RTOL, read_map, strobe_periods
 from .sampling import derivative, interpolate, noise_level
 from .transient import settled_from
 
 # Phases per forcing period of the map's state vectors (fewer when the record
 # has fewer than two samples per phase: then the phases' noise is independent).
-PHASES_PER_PERIOD = 16
+PHASES_PER_PERIOD = 128
 # A given omega farther than this many standard errors from the input's own is warned about.
 OMEGA_WARNING_SIGMAS = 5.0
 
@@ -124,9 +124,12 @@ def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_har
     # phase reference: the input's first harmonic over the record's whole periods
     t0 = harmonics(t, M_w, omega, n=1, t_transient=t[0]).phase_lag[0] / omega
     sigma = noise_level(t, alpha) if noise_sigma is None else _validate.nonnegative(noise_sigma, "noise_sigma")
+    # exact data are judged on the motion's scale (all phases share the unit: a phase where
+    # alpha passes near 0 gets the same floor)
+    floor = RTOL * float(np.max(np.abs(alpha)))
     if t_transient is None:
         times, values, noise, error = strobe_periods(t, alpha, omega, t0, t[0], per_period, sigma, omega_stderr)
-        first = settled_from(values, noise, error, max_period)
+        first = settled_from(values, noise, error, max_period, atol=floor)
         times, values, noise, error = times[first:], values[first:], noise[first:], error[first:]
         t_transient = float(times[0, 0]) if first else float(t[0])
     else:
@@ -134,7 +137,8 @@ def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_har
         times, values, noise, error = strobe_periods(t, alpha, omega, t0, t_transient, per_period, sigma,
                                                      omega_stderr)
     # the motion's size: its mean course over a period, the noise averaged out
-    reading = read_map(values, noise, error, max_period, amplitude=0.5 * float(np.ptp(values.mean(axis=0))))
+    reading = read_map(values, noise, error, max_period, atol=floor,
+                       amplitude=0.5 * float(np.ptp(values.mean(axis=0))))
     N = reading["period"] or 1
     forcing = harmonics(t, M_w, omega, n=1, t_transient=t_transient)
     response = harmonics(t, alpha, omega / N, n=N * n_harmonics, t_transient=t_transient)

@@ -21,49 +21,59 @@ OUTLIER_SIGMAS = 5.0
 CURVATURE_NOISE_SIGMAS = 3.0
 
 
-def _neighbour_weights(t):
-    """Weights (a, b) of x[i-1] and x[i+1] interpolating linearly to t[i], i = 1..N-2."""
-    a = (t[2:] - t[1:-1]) / (t[2:] - t[:-2])
-    return a, 1.0 - a
+def _divided_difference_weights(t, order):
+    """Weights of x[i..i+order] in the divided difference of that order, shape (order + 1, N - order).
+
+    The divided difference f[t_i, ..., t_i+order] = sum_j x_j / prod_{k != j} (t_j - t_k)
+    annihilates every polynomial of degree < order, on any spacing.
+    """
+    n = t.size - order
+    w = np.ones((order + 1, n))
+    for j in range(order + 1):
+        for k in range(order + 1):
+            if k != j:
+                w[j] /= t[j : j + n] - t[k : k + n]
+    return w
 
 
 def noise_level(t, x):
     """Standard deviation of white noise on x, from the pseudo-residuals of its samples.
 
-    Each interior sample is compared with the straight line through its two
-    neighbours (Gasser, Sroka and Jennen-Steinmetz 1986): e_i = a x[i-1] +
-    b x[i+1] - x[i], scaled by 1/sqrt(1 + a**2 + b**2) so that white noise
-    of sigma gives pseudo-residuals of sigma. A smooth signal adds only its
-    curvature, ~dt**2 x''/2 per sample; kinks (stick-slip, impacts) are
-    outliers and are left out. The level is the RMS of the pseudo-residuals
-    within OUTLIER_SIGMAS of a robust (median) first estimate.
+    Each run of five samples gives its fourth divided difference, scaled to
+    unit noise gain: e_i = sum_j c_j x_j / sqrt(sum_j c_j**2), which white
+    noise of sigma makes a variable of standard deviation sigma (a
+    difference-based estimator, as Hall, Kay and Titterington 1990, on any
+    spacing). It annihilates cubics, so a smooth signal adds only a remainder
+    of order dt**4 times its fourth derivative: far below the noise, and far
+    below what linear interpolation misses (that is bounded separately, see
+    :func:`interpolate`). Kinks (stick-slip, impacts) are outliers and are
+    left out: the level is the RMS of the pseudo-residuals within
+    OUTLIER_SIGMAS of a robust (median) first estimate.
 
     Parameters
     ----------
     t : array_like, shape (N,)
-        Sample times, s, strictly increasing, N >= 3.
+        Sample times, s, strictly increasing, N >= 5.
     x : array_like, shape (N,)
         Signal, any unit.
 
     Returns
     -------
     float
-        The noise standard deviation, unit of x; for a noise-free record the
-        size of what linear interpolation between samples misses.
+        The noise standard deviation, unit of x (for a noise-free record
+        the small remainder of its smooth course).
     """
-    t, x = _validate.record(t, x=x)
-    a, b = _neighbour_weights(t)
-    e = np.abs(a * x[:-2] + b * x[2:] - x[1:-1]) / np.sqrt(1.0 + a**2 + b**2)
+    t, x = _validate.record(t, min_samples=5, x=x)
+    c = _divided_difference_weights(t, 4)
+    e = np.abs(sum(c[j] * x[j : j + c.shape[1]] for j in range(5))) / np.sqrt(np.sum(c**2, axis=0))
     robust = MAD_TO_SIGMA * np.median(e)
     inside = e[e <= OUTLIER_SIGMAS * robust]
     return float(np.sqrt(np.mean(inside**2))) if inside.size else 0.0
 
 
 def _curvature(t, x, sigma):
-    """|x''| at each sample beyond what noise of sigma explains (0 at the two ends' neighbours)."""
-    h_left, h_right = np.diff(t)[:-1], np.diff(t)[1:]
-    # second divided difference: weights of x[i-1], x[i], x[i+1]
-    w = 2.0 / np.stack([h_left * (h_left + h_right), -h_left * h_right, h_right * (h_left + h_right)])
+    """|x''| at each sample beyond what noise of sigma explains (the ends take their neighbours')."""
+    w = 2.0 * _divided_difference_weights(t, 2)  # x'' = 2 f[t_i-1, t_i, t_i+1]
     second = w[0] * x[:-2] + w[1] * x[1:-1] + w[2] * x[2:]
     excess = np.maximum(np.abs(second) - CURVATURE_NOISE_SIGMAS * sigma * np.sqrt(np.sum(w**2, axis=0)), 0.0)
     return np.concatenate([[excess[0]], excess, [excess[-1]]])

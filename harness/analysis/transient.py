@@ -15,25 +15,89 @@ approaches its orbit).
 """
 
 import numpy as np
+from scipy.stats import f as f_dist
 
 from .. import _validate
-from .poincare import cloud_tolerance, find_period
+from .poincare import ATOL, FALSE_ALARM, RTOL, SETTLING_CORRELATION, cloud_tolerance, find_period, settling
 
 
-def settled_from(points, noise, error, max_period=16, rtol=1e-6, atol=1e-12):
+# Returns to each cloud a cut must leave for the period it finds.
+MIN_RETURNS = 4
+
+
+def _first(passes, low, high):
+    """Smallest n in [low, high] with passes(n), for passes monotone in n and passes(high) true (bisection)."""
+    while low < high:
+        middle = (low + high) // 2
+        if passes(middle):
+            high = middle
+        else:
+            low = middle + 1
+    return low
+
+
+def _near_the_end(p, noise, error, rtol, atol):
+    """First index after the last period farther from every point of the record's last half than the
+    half's own points lie from each other (and than the noise's tolerance)."""
+    n = len(p)
+    reference = slice(n // 2, n)
+    scale = cloud_tolerance(p, noise, error, rtol, atol)
+    nearest = np.full(n, np.inf)
+    for j, point in enumerate(p[reference]):  # one reference point at a time: memory O(M D)
+        distance = np.max(np.abs(p - point) / scale, axis=1)
+        distance[n // 2 + j] = np.inf  # a reference point is not its own neighbour
+        nearest = np.minimum(nearest, distance)
+    threshold = max(1.0, float(nearest[reference].max()))
+    outside = np.flatnonzero(nearest[: n // 2] > threshold)
+    return int(outside[-1] + 1) if outside.size else 0
+
+
+def _departs(p, noise, error, floor, first, start, period):
+    """Whether periods first..start-1 are a transient before the periodic clouds of periods start..
+
+    Departures from the clouds are counted beyond the deterministic allowance
+    (error bounds and rounding floor), as in :func:`phaseplane.analysis.poincare.period_test`.
+    Exact data (no noise) depart by any excess; with noise, the mean square excess per period (in units of the
+    noise) of the two parts is compared by an F test (at FALSE_ALARM): a
+    stationary motion whose tail merely passes a period test (its spread
+    hidden in the noise over a few periods) does not depart.
+    """
+    group = np.arange(len(p)) % period
+    steady = np.arange(len(p)) >= start
+    mean = np.stack([p[steady & (group == k)].mean(axis=0) for k in range(period)])
+    allowance = np.stack([error[steady & (group == k)].mean(axis=0) for k in range(period)])[group] + error + floor
+    excess = np.maximum(np.abs(p - mean[group]) - allowance, 0.0)[first:start]
+    if not np.any(noise > 0):
+        return bool(np.any(excess > 0))
+    q = excess**2 / np.maximum(noise[first:start], np.min(noise[noise > 0])) ** 2
+    steady_q = np.maximum(np.abs(p - mean[group]) - allowance, 0.0)[start:] ** 2 / np.maximum(
+        noise[start:], np.min(noise[noise > 0])) ** 2
+    dof_steady = steady_q.size - period * p.shape[1]
+    if dof_steady < 1:
+        return True
+    ratio = np.mean(q) / max(np.sum(steady_q) / dof_steady, 1e-300)
+    return bool(f_dist.sf(ratio, q.size, dof_steady) < FALSE_ALARM)
+
+
+def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL):
     """Index of the first period of the settled part of a stroboscopic sequence.
 
-    The reference is the end of the record: its last quarter, and at least
-    two returns of the longest period tried. If it is periodic
-    (:func:`phaseplane.analysis.poincare.find_period`), the settled part is
-    the longest end of the record that is periodic too, the noise counted
-    over all its points (bisection: a transient within the noise of one
-    point but showing in the sum is still cut, and a period the reference
-    alone is too short to resolve shows on the longer part). Otherwise a
-    period is settled when it lies within the reference set's own spacing
-    (its largest nearest-neighbour distance, and at least the noise's
-    tolerance) of some point of the set, and the transient ends after the
-    last period that does not.
+    First, a period belongs to the transient when it lies farther from every
+    period of the record's last half than the half's own points lie from
+    each other (their noise, for a periodic attractor; their spacing, for a
+    curve or a cloud): the transient ends after the last such period. Then,
+    if the end of the record is periodic (its last half, or else quarter,
+    eighth, ..., at least 4 periods: :func:`phaseplane.analysis.poincare.find_period`),
+    the longest periodic end is found by bisection, the noise counted over
+    all its points, so that a transient within the noise of one point but
+    showing in the sum is cut too, and a period the reference alone is too
+    short to resolve shows on the longer part. That cut stands only if the
+    periods it removes depart from the periodic clouds more than the rest
+    do (:func:`_departs`): a stationary motion is not cut down to a tail
+    that happens to pass. A multiple kN of the period also passes, a few
+    periods earlier when the transient spirals in at about k turns a
+    period, or a ringing transient returns in phase after kN periods: a
+    shorter period holding over at least half of that settled part is preferred.
 
     Parameters
     ----------
@@ -57,29 +121,30 @@ def settled_from(points, noise, error, max_period=16, rtol=1e-6, atol=1e-12):
     n = len(p)
     if n < 4:
         return 0
-    size = min(max(n // 4, 2 * max_period), n // 2)
-    ref = slice(n - size, n)
-    def periodic_from(start):
-        return find_period(p[start:], noise[start:], error[start:], max_period, rtol, atol) is not None
 
-    if periodic_from(n - size):
-        # smallest n0 whose end of the record is periodic (any period: more
-        # points may show a period the reference alone could not resolve)
-        low, high = 0, n - size
-        while low < high:
-            middle = (low + high) // 2
-            if periodic_from(middle):
-                high = middle
-            else:
-                low = middle + 1
-        return low
-    tol = cloud_tolerance(p, noise, error, rtol, atol)
-    scale = np.where(tol > 0, tol, np.inf)
-    nearest = np.full(n, np.inf)
-    for j, point in enumerate(p[ref]):  # one reference point at a time: memory O(M D)
-        distance = np.max(np.abs(p - point) / scale, axis=1)
-        distance[n - size + j] = np.inf  # a reference point is not its own neighbour
-        nearest = np.minimum(nearest, distance)
-    threshold = max(1.0, float(nearest[ref].max()))
-    outside = np.flatnonzero(nearest[: n - size] > threshold)
-    return int(outside[-1] + 1) if outside.size else 0
+    def period_from(start, longest=max_period):
+        return find_period(p[start:], noise[start:], error[start:], longest, rtol, atol)
+
+    first = _near_the_end(p, noise, error, rtol, atol)
+    ends = [n - size for size in (n // 2, n // 4, n // 8, n // 16, 4) if size >= 4 and n - size >= first]
+    end = next((start for start in ends if period_from(start) is not None), None)
+    if end is None:
+        # a sequence still drifting at its end has no settled part to find: the reading says so
+        drifting = settling(p[n // 2 :], cloud_tolerance(p, noise, error, rtol, atol)) < SETTLING_CORRELATION
+        return 0 if drifting else first
+    start = _first(lambda k: period_from(k) is not None, first, end)
+    period = period_from(start)
+    for shorter in range(1, period):
+        # a shorter period holding over at least half of what the longer one keeps is the period
+        latest = start + (n - start) // 2
+        if period_from(latest, shorter) == shorter:
+            start, period = _first(lambda k: period_from(k, shorter) == shorter, start, latest), shorter
+            break
+    if start == first:
+        return first
+    # a period-N claim on what the cut leaves needs MIN_RETURNS returns to each cloud (a
+    # quasi-periodic orbit's near-return holds over a few), and what it cuts must be a transient
+    floor = np.maximum(rtol * np.max(np.abs(p), axis=0), atol)
+    if n - start < (MIN_RETURNS + 1) * period or not _departs(p, noise, error, floor, first, start, period):
+        return first
+    return start

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from phaseplane.analysis.chaos import zero_one_test
+from phaseplane.analysis.chaos import determinism, zero_one_test
 
 
 def logistic(r, n, x0=0.3, skip=500):
@@ -72,3 +72,34 @@ def test_errors(kwargs, message):
     args = dict(x=logistic(4.0, 200)) | kwargs
     with pytest.raises(ValueError, match=message):
         zero_one_test(**args)
+
+
+def quasi_periodic(n, seed=None, sigma=0.0):
+    j = np.arange(n)
+    x = np.cos(2 * np.pi * j * (np.sqrt(5) - 1) / 2) + 0.5 * np.cos(2 * np.pi * j * np.sqrt(2))
+    return x + (np.random.default_rng(seed).normal(0.0, sigma, n) if sigma else 0.0)
+
+
+def test_noise_correction_keeps_regular_data_regular_and_chaos_chaotic():
+    sigma = 0.3  # of a series whose standard deviation is 0.79
+    noisy = quasi_periodic(1000, seed=1, sigma=sigma)
+    assert zero_one_test(noisy) > 0.5  # the noise alone diffuses
+    assert zero_one_test(noisy, noise_variance=sigma**2) < 0.15
+    chaotic = logistic(4.0, 1000) + np.random.default_rng(2).normal(0.0, 0.1, 1000)
+    assert zero_one_test(chaotic, noise_variance=0.1**2) > 0.9
+
+
+def test_determinism_of_maps_and_of_noise():
+    x = logistic(4.0, 500)
+    assert determinism(np.column_stack([x[:-1], x[1:]])) < 0.2  # chaotic, and deterministic
+    turn = 2 * np.pi * np.arange(500) * (np.sqrt(5) - 1) / 2  # rotation of a circle by the golden angle
+    assert determinism(np.column_stack([np.cos(turn), np.sin(turn)])) < 0.2
+    rng = np.random.default_rng(3)
+    # white noise: neighbours' successors are no better than random points (~1, > 0.75 for 100 points)
+    assert all(determinism(rng.normal(size=(100, 3)), seed=s) > 0.75 for s in range(10))
+    assert determinism(x) == determinism(x)
+
+
+def test_determinism_needs_enough_points():
+    with pytest.raises(ValueError, match="N >= 7"):
+        determinism(np.zeros((6, 2)))

@@ -219,3 +219,10 @@ def test_spectrum_errors():
         spectrum([0.0, 2.0, 1.0], [1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="x contains non-finite"):
         spectrum([0.0, 1.0, 2.0], [1.0, np.nan, 3.0])
+
+
+def test_thd_of_a_period_two_response_counts_its_sub_harmonic():
+    # components at omega/2 (0.004) and omega (0.01): read at multiples of omega/2, the fundamental is the 2nd
+    assert thd([0.004, 0.01, 0.0, 0.003], fundamental=2) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="only 2 amplitudes"):
+        thd([0.1, 0.2], fundamental=3)

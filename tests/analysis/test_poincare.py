@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from phaseplane.analysis.poincare import classify_map, distinct_points, poincare_map
 
@@ -58,20 +59,32 @@ def test_subharmonic_maps(p):
     assert (result["classification"], result["period"], result["distinct"]) == (f"period-{p}", p, p)
 
 
-def test_period_beyond_max_period_is_not_periodic():
-    pm = np.column_stack([np.cos(2 * np.pi * np.arange(50) / 5), np.zeros(50)])
-    assert classify_map(pm, max_period=4)["classification"] == "not periodic"
+def test_period_beyond_max_period_is_undetermined_and_says_so():
+    turn = 2 * np.pi * np.arange(50) / 5
+    pm = np.column_stack([np.cos(turn), np.sin(turn)])  # 5 separate points
+    result = classify_map(pm, max_period=4)
+    assert (result["classification"], result["period"]) == ("undetermined", None)
+    assert "period 5, above max_period = 4" in result["reason"]
     assert classify_map(pm)["period"] == 5
 
 
 def test_quasi_periodic_map():
     # irrational frequency ratio: the map points never repeat, they fill a circle
+    t = grid(200, 64)
+    pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
+    np.testing.assert_allclose(np.hypot(pm[:, 0], pm[:, 1]), 1.0, atol=1e-3)
+    result = classify_map(pm)
+    assert result == result | {"classification": "quasi-periodic", "period": None, "spread": None, "reason": ""}
+    assert result["distinct"] == 201
+    assert result["chaos_01"] < 0.1 and result["determinism"] < 0.1
+
+
+def test_short_quasi_periodic_map_is_undetermined_for_want_of_periods():
     t = grid(60)
     pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
-    np.testing.assert_allclose(np.hypot(pm[:, 0], pm[:, 1]), 1.0, atol=1e-4)
     result = classify_map(pm)
-    assert result == result | {"classification": "not periodic", "period": None, "spread": None}
-    assert result["distinct"] == 61
+    assert (result["classification"], result["chaos_01"]) == ("undetermined", None)
+    assert "61 periods" in result["reason"] and "too few" in result["reason"]
 
 
 def noisy_record(sigma, periods, subharmonic=1, seed=11):
@@ -87,12 +100,16 @@ def test_noisy_period_one_map_is_a_cloud_of_the_noise_spread():
     t, M_w, alpha = noisy_record(sigma, 500)
     pm = poincare_map(t, M_w, alpha, OMEGA)[0]
     assert np.ptp(pm[:, 1]) > 4 * sigma  # a cloud, not a point
-    assert classify_map(pm)["classification"] == "not periodic"  # noise ignored: no period
+    # noise ignored: no period, and the cloud follows no rule
+    ignored = classify_map(pm)
+    assert ignored["classification"] == "undetermined" and "no deterministic rule" in ignored["reason"]
     result = classify_map(pm, noise_sigma=(0.0, sigma))
     assert (result["classification"], result["distinct"]) == ("period-1", 1)
     assert result["spread"][0] < 1e-12
     assert result["spread"][1] == pytest.approx(sigma, rel=0.2)
-    assert result["tolerance"][1] == pytest.approx(6 * np.sqrt(2) * sigma)
+    # the Gaussian extreme of the difference of two points, at a false alarm of 1e-6 over the 2 N values
+    z = norm.isf(1e-6 / (2 * pm.size))
+    assert result["tolerance"][1] == pytest.approx(z * np.sqrt(2) * sigma, rel=1e-5)  # + the rounding floor
 
 
 def test_spread_is_the_pooled_deviation_about_the_orbit():
@@ -162,7 +179,8 @@ def strobe(omega=OMEGA, **kwargs):
         (lambda: strobe(omega=-1.0), "omega must be positive"),
         (lambda: strobe(phases=(np.nan,)), "phases contains non-finite"),
         (lambda: strobe(t0=np.inf), "t0 must be a finite scalar"),
-        (lambda: distinct_points(np.zeros((4, 3)), 1.0), "shape \\(N, 2\\)"),
+        (lambda: distinct_points(np.zeros(4), 1.0), "shape \\(N, D\\)"),
+        (lambda: distinct_points(np.zeros((4, 3)), (1.0, 2.0)), "tol must be"),
         (lambda: distinct_points([[0.0, np.nan]], 1.0), "non-finite"),
         (lambda: distinct_points(np.zeros((4, 2)), -1.0), "tol must be"),
         (lambda: distinct_points(np.zeros((4, 2)), (1.0, 2.0, 3.0)), "tol must be"),

@@ -1,0 +1,70 @@
+"""sampling: the noise level of a record, interpolation with a bound that holds, a noise-aware derivative."""
+
+import numpy as np
+import pytest
+
+from phaseplane.analysis.sampling import derivative, interpolate, noise_level
+
+
+def uneven(n, dt, jitter, seed=0):
+    t = np.arange(n) * dt
+    return t + np.random.default_rng(seed).uniform(-jitter, jitter, n) * dt
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.4])
+def test_noise_level_of_white_noise_on_a_smooth_signal(jitter):
+    t = uneven(20000, 0.01, jitter)
+    sigma = 3e-4
+    x = 0.01 * np.sin(t) + np.random.default_rng(1).normal(0.0, sigma, t.size)
+    assert noise_level(t, x) == pytest.approx(sigma, rel=0.03)
+
+
+def test_noise_level_ignores_kinks():
+    # stick phases (flat) and impacts (kinks) every half period are outliers, not noise
+    t = np.arange(20000) * 0.01
+    x = np.clip(0.012 * np.sin(5 * t), -0.008, 0.008) + np.abs(np.sin(3 * t)) * 1e-3
+    sigma = 1e-4
+    assert noise_level(t, x + np.random.default_rng(2).normal(0.0, sigma, t.size)) == pytest.approx(sigma, rel=0.05)
+
+
+def test_noise_level_of_a_clean_record_is_the_curvature_between_samples():
+    # pseudo-residual of a smooth curve: dt^2 x''/2 per sample, scaled by 1/sqrt(1.5)
+    t = np.arange(5000) * 0.01
+    level = noise_level(t, np.sin(t))
+    assert 0 < level <= 0.01**2 / 2 / np.sqrt(1.5) * 1.0001
+
+
+@pytest.mark.parametrize("name, f", [("smooth", lambda t: np.cos(3 * t)), ("kink", lambda t: np.abs(t - 1.2345)),
+                                     ("stick", lambda t: np.clip(np.sin(2 * t), -0.5, 0.5))])
+def test_interpolation_error_bound_holds(name, f):
+    t = uneven(400, 0.02, 0.3, seed=3)
+    t.sort()
+    times = np.random.default_rng(4).uniform(t[1], t[-2], 2000)
+    values, factor, error = interpolate(t, f(t), times)
+    assert np.all(np.abs(values - f(times)) <= error + 1e-15), name
+    assert np.all((factor >= 0.5) & (factor <= 1.0))
+
+
+def test_interpolation_at_samples_is_exact_and_the_noise_factor_is_the_weights():
+    t = np.arange(10.0)
+    x = t**2
+    values, factor, error = interpolate(t, x, [2.0, 2.25, 7.5])
+    np.testing.assert_allclose(values, [4.0, 0.75 * 4 + 0.25 * 9, 0.5 * 49 + 0.5 * 64])
+    np.testing.assert_allclose(factor, [1.0, 0.75**2 + 0.25**2, 0.5])
+    assert error[0] == 0 and error[1] > 0
+
+
+def test_derivative_clean_and_noisy():
+    t = uneven(6000, 0.01, 0.2, seed=5)
+    t.sort()
+    times = np.linspace(5.0, 55.0, 400)
+    exact = 0.02 * np.cos(2 * times)
+    slope, noise = derivative(t, 0.01 * np.sin(2 * t), times, 0.0, scale_time=0.5)
+    np.testing.assert_allclose(slope, exact, atol=1e-5)
+    assert np.all(noise == 0)
+    sigma = 5e-4
+    noisy = 0.01 * np.sin(2 * t) + np.random.default_rng(6).normal(0.0, sigma, t.size)
+    slope, noise = derivative(t, noisy, times, sigma, scale_time=0.5)
+    # the stated noise is the scatter; a plain difference would scatter sigma sqrt(2)/dt = 0.07 rad/s
+    assert np.std(slope - exact) == pytest.approx(np.mean(noise), rel=0.25)
+    assert np.std(slope - exact) < 0.1 * np.max(np.abs(exact))
