@@ -14,41 +14,46 @@ from .lissajous import ellipse_area, ellipse_eq13_residual, lissajous
 from .readings import analyze
 
 
-def forced_readings(record, parameters, omega, t_transient, noise_sigma=None):
+def forced_readings(record, parameters, omega=None, t_transient=None, noise_sigma=None):
     """Readings of a forced record: :func:`phaseplane.analysis.readings.analyze`, the linear model, the energy balance.
 
     Parameters
     ----------
     record : dict of numpy.ndarray
-        ``time``, ``M_w``, ``alpha`` and the FMU's ``E_*`` outputs.
+        ``time``, ``M_w``, ``alpha`` and the FMU's ``E_*`` outputs (and
+        ``alpha_dot``, used for the map's points when present).
     parameters : dict
         FMU start values (J, mu, k of the linear model).
-    omega : float
-        Forcing angular frequency, rad/s.
-    t_transient : float
-        Start of the steady part, s.
+    omega : float, optional
+        Forcing angular frequency, rad/s (default: found in M_w by analyze).
+    t_transient : float, optional
+        Start of the steady part, s (default: found by analyze).
     noise_sigma : float, optional
-        Measurement noise on alpha, rad.
+        Measurement noise on alpha, rad (0: exact; default: estimated).
 
     Returns
     -------
     dict
-        ``noise_sigma``; ``readings`` (analyze's JSON); ``linear_model``
-        {``forcing_amplitude`` N.m (first harmonic of M_w), ``amplitude`` rad,
-        ``phase`` rad, ``loop_area`` J}; ``ellipse_eq13_residual_rms``, the RMS of the eq.-13
+        ``noise_sigma`` (as given); ``readings`` (analyze's JSON, with the
+        omega and t_transient used); ``linear_model`` {``forcing_amplitude``
+        N.m (first harmonic of M_w), ``amplitude`` rad, ``phase`` rad,
+        ``loop_area`` J}; ``ellipse_eq13_residual_rms``, the RMS of the eq.-13
         residual of the steady Lissajous points against the linear model's
         ellipse (0 for a linear response, large where freeplay and friction
         deform it; a thin ellipse, small lag, makes it sensitive to noise);
         ``energy_residual``.
     """
     t, M_w, alpha = record["time"], record["M_w"], record["alpha"]
+    readings = analyze(t, M_w, alpha, omega, t_transient=t_transient, noise_sigma=noise_sigma,
+                       alpha_dot=record.get("alpha_dot"))
+    omega, t_transient = readings["omega"], readings["t_transient"]
     A = first_harmonic(t, M_w, omega, t_transient)[0]
     gain, lag = linear_response(omega, parameters["J"], parameters["mu"], parameters["k"])
     B = abs(A) * gain
     residual = ellipse_eq13_residual(*lissajous(t, M_w, alpha, omega, t_transient), A, B, lag)
     return {
         "noise_sigma": noise_sigma,
-        "readings": analyze(t, M_w, alpha, omega, t_transient=t_transient, noise_sigma=noise_sigma),
+        "readings": readings,
         "linear_model": {"forcing_amplitude": A, "amplitude": B,
                          "phase": lag, "loop_area": ellipse_area(A, B, lag)},
         "ellipse_eq13_residual_rms": float(np.sqrt(np.mean(residual**2))),

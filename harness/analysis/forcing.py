@@ -136,23 +136,24 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30):
         # Gauss-Newton step in omega with the linear coefficients projected out
         # (variable projection): d_omega orthogonal to the design's columns
         d_perp = d_omega - design @ _solve(design, d_omega)
-        step = float(d_perp @ residual / (d_perp @ d_perp))
-        omega += float(np.clip(step, -rayleigh, rayleigh))  # never leave the FFT peak's bin
-        if abs(step) <= 1e-14 * omega:
+        curvature = d_perp @ d_perp
+        step = float(d_perp @ residual / curvature)
+        # converged: the step is far below rounding or below a thousandth of the standard error
+        stderr = np.sqrt(np.sum(residual**2) / max(1, t.size - design.shape[1] - 1) / curvature)
+        if abs(step) <= max(1e-14 * omega, 1e-3 * stderr):
             break
-    design, coef, residual, d_omega = _fit(tau, M, omega, n)
+        omega += float(np.clip(step, -rayleigh, rayleigh))  # never leave the FFT peak's bin
+    else:
+        raise ValueError(f"the forcing frequency fit did not converge in {max_iterations} iterations")
     explained = 1.0 - float(np.sum(residual**2) / np.sum((M - M.mean()) ** 2))
     if explained < MIN_EXPLAINED:
         raise ValueError(f"the input moment is not periodic: a periodic fit explains {100 * explained:.0f} % "
                          "of its variance (give omega)")
-    # variance of omega: residual variance / |d_omega projected out of the design|^2
-    d_perp = d_omega - design @ _solve(design, d_omega)
-    variance = np.sum(residual**2) / max(1, t.size - design.shape[1] - 1) / (d_perp @ d_perp)
     a, b = coef[1], coef[n + 1]  # a sin + b cos = A sin(omega tau + theta)
     theta = np.arctan2(b, a)
     return Forcing(
         omega=float(omega),
-        omega_stderr=float(np.sqrt(variance)),
+        omega_stderr=float(stderr),  # residual variance / |d_omega projected out of the design|^2
         amplitude=float(np.hypot(a, b)),
         t0=float(0.5 * (t[0] + t[-1]) - theta / omega),
         explained=explained,

@@ -434,7 +434,9 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
     dict
         ``classification`` ("period-N", "quasi-periodic", "chaotic" or
         "undetermined"); ``period`` (N or None); ``reason`` (why a reading
-        is undetermined, else ""); ``distinct`` (N for period-N, else the
+        is undetermined, "<cause>: <details>" with the cause one of "too
+        few periods", "still settling", "noise too large", "period above
+        max_period", "0-1 test inconclusive"; else ""); ``distinct`` (N for period-N, else the
         number of separate clouds at the noise's tolerance: 1 for a closed
         curve sampled densely); ``spread`` (per column, the standard
         deviation about the N clouds for period-N, else None);
@@ -456,13 +458,16 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
               "spread": None, "chaos_01": None, "determinism": None}
     tolerance = cloud_tolerance(p, noise, error, rtol, atol)
     result["distinct"] = len(distinct_points(p, tolerance)[1])
+
+    def undetermined(why, detail):
+        return result | {"reason": f"{why}: {detail}{hidden}"}
+
+    hidden = ""
     if n < 2:
-        result["reason"] = f"{n} forcing period after the transient: a period needs at least 2"
-        return result
+        return undetermined("too few periods", f"{n} forcing period after the transient, a period needs 2")
     # beyond max_period only to say so (up to LONGEST_PERIOD_FACTOR times it)
     longest = min(n // 2, LONGEST_PERIOD_FACTOR * max_period)
     period = find_period(p, noise, error, longest, rtol, atol)
-    hidden = ""
     if period is not None:
         smallest = 0.0 if amplitude is None else resolution(noise, period)
         # beyond max_period only N separate clouds tell a long period from a
@@ -470,38 +475,35 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
         separate = period <= max_period or result["distinct"] == period
         if smallest <= RESOLUTION * (amplitude or 0.0) and separate:
             if period > max_period:
-                return result | {"reason": f"periodic with period {period}, above max_period = {max_period}"}
+                return undetermined("period above max_period", f"periodic with period {period} > {max_period}")
             return result | {"classification": f"period-{period}", "period": period, "distinct": period,
                              "spread": period_test(p, noise, error, period, rtol, atol)[1]}
         # a return within a noise this large proves little: read on as if not periodic
         if separate:
             hidden = (f"; consistent with period-{period}, but the noise hides any departure between periods "
-                      f"below {smallest:.3g} ({100 * smallest / amplitude:.0f} % of the amplitude): noise too large")
+                      f"below {smallest:.3g} ({100 * smallest / amplitude:.0f} % of the amplitude)")
     trend = settling(p, tolerance)
     if trend < SETTLING_CORRELATION:
-        return result | {"reason": "still settling at the end of the record: the map points keep approaching an "
-                                   f"orbit (rank correlation of their return distance with time {trend:.2f})"}
+        return undetermined("still settling", "the map points keep approaching an orbit at the end of the record "
+                                              f"(rank correlation of their distances with time {trend:.2f})")
     if n < MIN_POINTS_CHAOS:
-        return result | {"reason": f"not periodic (periods up to {longest} tried); {n} periods after the transient "
-                                   "are too few to tell quasi-periodic from chaotic (the 0-1 test needs "
-                                   f"{MIN_POINTS_CHAOS}){hidden}"}
+        return undetermined("too few periods", f"not periodic (periods up to {longest} tried), and {n} periods "
+                            "after the transient are too few to tell quasi-periodic from chaotic (the 0-1 test "
+                            f"needs {MIN_POINTS_CHAOS})")
     scores, noise_var, variance = _components(p, noise)
     if variance[0] <= SIGNAL_TO_NOISE * noise_var[0]:
-        return result | {"reason": f"not periodic, and the map's spread is within the noise: noise too large{hidden}"}
+        return undetermined("noise too large", "not periodic, and the map's spread is within the noise")
     rho = determinism(scores)
     K = zero_one_test(scores[:, 0], noise_variance=noise_var[0])
     result |= {"chaos_01": K, "determinism": rho}
     if rho > DETERMINISM_MAX:
-        result["reason"] = (f"not periodic, and no deterministic rule shows above the noise (prediction error "
-                            f"ratio {rho:.2f} > {DETERMINISM_MAX}): noise too large, or the forcing not periodic"
-                            f"{hidden}")
-    elif K >= CHAOTIC_MIN:
-        result["classification"] = "chaotic"
-    elif K <= REGULAR_MAX:
-        result["classification"] = "quasi-periodic"
-    else:
-        result["reason"] = f"not periodic, deterministic, but the 0-1 test is inconclusive (K = {K:.2f}){hidden}"
-    return result
+        return undetermined("noise too large", f"not periodic, and no deterministic rule shows above the noise "
+                            f"(prediction error ratio {rho:.2f} > {DETERMINISM_MAX}; or the forcing is not periodic)")
+    if K >= CHAOTIC_MIN:
+        return result | {"classification": "chaotic"}
+    if K <= REGULAR_MAX:
+        return result | {"classification": "quasi-periodic"}
+    return undetermined("0-1 test inconclusive", f"not periodic and deterministic, but K = {K:.2f}")
 
 
 def classify_map(points, noise_sigma=None, max_period=16, rtol=RTOL, atol=ATOL):

@@ -172,3 +172,23 @@ def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_har
                      "determinism": reading["determinism"]},
         "chaos_01": reading["chaos_01"],
     }
+
+
+def map_summary(readings):
+    """The map's reading in a few words, as figures and tables show it.
+
+    "period-N"; "quasi-periodic, 0-1 test K = 0.02"; "chaotic, 0-1 test K =
+    0.98"; "undetermined (<cause>)", the cause being the start of ``reason``.
+
+    Parameters
+    ----------
+    readings : dict
+        What :func:`analyze` returns.
+    """
+    strobe = readings["poincare"]
+    kind = strobe["classification"]
+    if kind == "undetermined":
+        return f"undetermined ({strobe['reason'].split(':')[0]})"
+    if readings["chaos_01"] is not None:
+        return f"{kind}, 0-1 test K = {readings['chaos_01']:.2f}"
+    return kind

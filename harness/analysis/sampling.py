@@ -163,8 +163,8 @@ def derivative(t, x, times, sigma=0.0, scale_time=None):
         # at least three samples, nearest first, for a parabola
         a, b = min(a, max(0, b - 3)), max(b, min(t.size, a + 3))
         u = t[a:b] - times[k]
-        design = np.column_stack([np.ones_like(u), u, u**2])
-        weights = np.linalg.pinv(design)[1]  # slope = weights @ x
+        design = np.stack([np.ones_like(u), u, u**2])
+        weights = np.linalg.solve(design @ design.T, design)[1]  # slope = weights @ x
         slope[k] = weights @ x[a:b]
         noise[k] = sigma * np.sqrt(weights @ weights)
     return slope, noise

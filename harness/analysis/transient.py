@@ -21,6 +21,9 @@ from .. import _validate
 from .poincare import ATOL, FALSE_ALARM, RTOL, SETTLING_CORRELATION, cloud_tolerance, find_period, settling
 
 
+# Significance at which the earlier half of a long cut must depart more than
+# its later half (a transient dies away; a stationary motion does not).
+DECAY_SIGNIFICANCE = 1e-3
 # Returns to each cloud a cut must leave for the period it finds.
 MIN_RETURNS = 4
 
@@ -58,9 +61,11 @@ def _departs(p, noise, error, floor, first, start, period):
     Departures from the clouds are counted beyond the deterministic allowance
     (error bounds and rounding floor), as in :func:`phaseplane.analysis.poincare.period_test`.
     Exact data (no noise) depart by any excess; with noise, the mean square excess per period (in units of the
-    noise) of the two parts is compared by an F test (at FALSE_ALARM): a
+    noise) of the two parts is compared by an F test (at FALSE_ALARM), and
+    over a cut of 8 periods or more its earlier half must depart more than
+    its later half (at DECAY_SIGNIFICANCE): a transient dies away, while a
     stationary motion whose tail merely passes a period test (its spread
-    hidden in the noise over a few periods) does not depart.
+    hidden in the noise over a few periods) departs all along.
     """
     group = np.arange(len(p)) % period
     steady = np.arange(len(p)) >= start
@@ -76,7 +81,14 @@ def _departs(p, noise, error, floor, first, start, period):
     if dof_steady < 1:
         return True
     ratio = np.mean(q) / max(np.sum(steady_q) / dof_steady, 1e-300)
-    return bool(f_dist.sf(ratio, q.size, dof_steady) < FALSE_ALARM)
+    if f_dist.sf(ratio, q.size, dof_steady) >= FALSE_ALARM:
+        return False
+    # and a transient dies away: over a long cut its earlier half departs more
+    half = len(q) // 2
+    if half < 4:
+        return True
+    early, late = np.mean(q[:half]), np.mean(q[half:])
+    return bool(late == 0 or f_dist.sf(early / late, q[:half].size, q[half:].size) < DECAY_SIGNIFICANCE)
 
 
 def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL):
@@ -86,8 +98,8 @@ def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL):
     period of the record's last half than the half's own points lie from
     each other (their noise, for a periodic attractor; their spacing, for a
     curve or a cloud): the transient ends after the last such period. Then,
-    if the end of the record is periodic (its last half, or else quarter,
-    eighth, ..., at least 4 periods: :func:`phaseplane.analysis.poincare.find_period`),
+    if the end of the record is periodic (its last half, or else its last
+    quarter, at least 4 periods: :func:`phaseplane.analysis.poincare.find_period`),
     the longest periodic end is found by bisection, the noise counted over
     all its points, so that a transient within the noise of one point but
     showing in the sum is cut too, and a period the reference alone is too
@@ -126,7 +138,7 @@ def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL):
         return find_period(p[start:], noise[start:], error[start:], longest, rtol, atol)
 
     first = _near_the_end(p, noise, error, rtol, atol)
-    ends = [n - size for size in (n // 2, n // 4, n // 8, n // 16, 4) if size >= 4 and n - size >= first]
+    ends = [n - size for size in (n // 2, n // 4) if size >= 4 and n - size >= first]
     end = next((start for start in ends if period_from(start) is not None), None)
     if end is None:
         # a sequence still drifting at its end has no settled part to find: the reading says so

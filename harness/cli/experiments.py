@@ -2,7 +2,8 @@
 
 Each ``_<command>(args)`` reads its arguments, calls the package's functions
 and returns the exit code; :func:`phaseplane.cli.main` turns a ValueError,
-OSError or FmuError into a one-line message and exit code 2.
+OSError or FmuError into a one-line message and exit code 2, and so do these
+commands' parsers for a malformed option.
 """
 
 import json
@@ -12,6 +13,12 @@ import time
 from pathlib import Path
 
 from . import UsageError, add_fmu_option
+
+# run: samples per forcing period (a whole fraction: the stroboscopic instants fall on samples), periods
+# run (10 for a transient, 100 read: what the 0-1 test needs), and periods shown in its figure.
+STEPS_PER_PERIOD = 256
+RUN_PERIODS = 110
+SHOWN_PERIODS = 5
 
 
 def register(subparsers):
@@ -28,6 +35,7 @@ def _register_paper(subparsers):
     p.add_argument("--out", required=True, help="output directory (created)")
     p.add_argument("--workers", type=int, default=2, help="simulating processes (default 2)")
     add_fmu_option(p)
+    _one_line_errors(p)
     p.set_defaults(func=_paper)
 
 
@@ -49,27 +57,44 @@ def _register_run(subparsers):
     p = subparsers.add_parser("run", help="one experiment: record CSV, readings JSON, figure",
                               description="Simulate one experiment with any parameters (FMU or Table 1 names, "
                                           "NAME=VALUE or --params FILE.toml; np or sigma add measurement noise) "
-                                          "and write NAME.csv, NAME.json, NAME.png and NAME.svg.")
+                                          "and write NAME.csv, NAME.json, NAME.png and NAME.svg into --out.")
     p.add_argument("assignments", nargs="*", metavar="NAME=VALUE", help="parameters, e.g. Luz=0 T_kin=0.1 np=5e-10")
     p.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (command line wins)")
     p.add_argument("--free", action="store_true",
                    help="free vibration: M_w0 = 0 and, unless given, alpha_start = 0.05 rad")
-    p.add_argument("--t-stop", type=float, help="stop time, s (default 10 s free, 10 forcing periods forced, "
-                                                "or the end of --m-ext-csv)")
-    p.add_argument("--step", type=float, default=1e-3, help="communication step = sample time, s (default 1e-3)")
+    p.add_argument("--t-stop", type=float, help=f"stop time, s (default: {RUN_PERIODS} forcing periods when forced, "
+                                                "the end of --m-ext-csv, else 10 s)")
+    p.add_argument("--step", type=float, help=f"communication step = sample time, s (default: T/{STEPS_PER_PERIOD}, "
+                                              "a whole fraction of the forcing period T, when forced; else 1e-3)")
     p.add_argument("--m-ext-sine", nargs=2, type=float, metavar=("AMPLITUDE", "OMEGA"),
                    help="add M_ext = AMPLITUDE sin(OMEGA t) (N.m, rad/s) through the FMU input")
     p.add_argument("--m-ext-csv", metavar="FILE", help="add a measured moment M_ext(t) from a CSV file")
     p.add_argument("--m-ext-columns", nargs=2, default=("time", "M"), metavar=("TIME", "MOMENT"),
                    help="its time (s) and moment (N.m) columns (default: time M)")
-    p.add_argument("--omega", type=float, help="forcing angular frequency for the analyses, rad/s (default: "
-                                               "the generator's, or the --m-ext-sine one if M_w0 = 0)")
-    p.add_argument("--t-transient", type=float, help="start of the analysed steady part, s (default: half the run)")
+    p.add_argument("--omega", type=float, help="forcing angular frequency for the analyses, rad/s (default: the "
+                                               "generator's, the --m-ext-sine one if M_w0 = 0, else estimated from "
+                                               "the input)")
+    p.add_argument("--t-transient", type=float, help="start of the analysed steady part, s (default: found where "
+                                                     "the stroboscopic map settles)")
     p.add_argument("--seed", type=int, default=0, help="seed of the measurement noise (default 0)")
     p.add_argument("--out", default=".", help="output directory (default: the current one)")
-    p.add_argument("--name", default="run", help="file name stem (default: run)")
+    p.add_argument("--name", default="run", help="file name stem, a plain name inside --out (default: run)")
     add_fmu_option(p)
+    _one_line_errors(p)
     p.set_defaults(func=_run)
+
+
+def _check_run(args):
+    """The run's options, checked: UsageError naming the option and what is allowed."""
+    for option, value in (("--step", args.step), ("--t-stop", args.t_stop)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{option} must be a number of seconds > 0, got {value:g}")
+    if args.t_transient is not None and not (math.isfinite(args.t_transient) and args.t_transient >= 0):
+        raise UsageError(f"--t-transient must be a number of seconds >= 0, got {args.t_transient:g}")
+    if args.omega is not None and not (math.isfinite(args.omega) and args.omega > 0):
+        raise UsageError(f"--omega must be > 0 rad/s, got {args.omega:g}")
+    if Path(args.name).name != args.name or args.name in ("", ".", ".."):
+        raise UsageError(f"--name must be a plain file name (its files go into --out), got {args.name!r}")
 
 
 def _run(args):
@@ -82,44 +107,61 @@ def _run(args):
     from ..records import write_record
     from ..simulation import add_measurement_noise, model_parameters, run_segments
 
+    _check_run(args)
     values = load_toml(args.params) if args.params else {}
     values.update(parse_assignments(args.assignments))
     parameters, M_const, noise = model_parameters(values, free=args.free)
-    sigma = noise_sigma(noise, args.step)
     M_ext, m_ext_end = _external_moment(args, M_const)
-    t_stop = args.t_stop or m_ext_end or _default_t_stop(args, parameters)
+    omega = None if args.free else _known_omega(args, parameters)
+    period = None if omega is None else 2.0 * math.pi / omega
+    step = args.step or (1e-3 if period is None else period / STEPS_PER_PERIOD)
+    t_stop = args.t_stop or m_ext_end or (10.0 if period is None else step * round(RUN_PERIODS * period / step))
     if m_ext_end is not None and t_stop > m_ext_end:
         raise UsageError(f"--t-stop {t_stop:g} s is past the end of {args.m_ext_csv} ({m_ext_end:g} s)")
+    if args.t_transient is not None and args.t_transient >= t_stop:
+        raise UsageError(f"--t-transient {args.t_transient:g} s is not before the stop time {t_stop:g} s")
+    sigma = noise_sigma(noise, step)
     fmu = resolve_fmu(args.fmu)
     with FmuRunner(fmu) as runner:
-        record = run_segments(runner, parameters, [(t_stop, args.step)], M_ext)
+        record = run_segments(runner, parameters, [(t_stop, step)], M_ext)
     measured = add_measurement_noise(record, sigma, args.seed) if sigma else record
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_record(out / f"{args.name}.csv", measured)
-    label = f"{args.name}: {' '.join(args.assignments) or 'Table 1'}" + (" (free)" if args.free else "")
-    omega = None if args.free else _analysis_omega(args, parameters)
-    if omega is None:
+    label = f"{args.name}: {' '.join(args.assignments) or 'Table 1'}"
+    title = _run_title(args, parameters, M_const)
+    entry = None
+    if not args.free and (omega is not None or args.m_ext_csv):
+        try:
+            entry = forced_readings(measured, parameters, omega, args.t_transient, sigma)
+        except ValueError as e:
+            if omega is not None:
+                raise
+            print(f"phaseplane run: {e}; reporting the free-motion readings only", file=sys.stderr)
+    if entry is None:
         entry = free_readings(measured, parameters)
-        fig = plotting.free_figure([plotting.free_row(label, measured, entry, parameters)], "Free vibration",
-                                   _footer(parameters))
+        fig = plotting.free_figure([plotting.free_row(label, measured, entry, parameters)], title,
+                                   _footer(parameters, sigma, step))
     else:
-        t_transient = t_stop / 2 if args.t_transient is None else args.t_transient
-        entry = forced_readings(measured, parameters, omega, t_transient, sigma or None)
-        row = plotting.forced_row(label, measured, entry, {**parameters, "omega": omega}, (0.0, t_stop),
-                                  t_transient, record if sigma else None)
-        fig = plotting.forced_figure([row], "Forced vibration", _footer(parameters, sigma))
-    (out / f"{args.name}.json").write_text(json.dumps({"parameters": parameters, **entry}, indent=1) + "\n")
+        used = entry["readings"]
+        T = 2.0 * math.pi / used["omega"]
+        window = (max(0.0, t_stop - SHOWN_PERIODS * T), t_stop)
+        row = plotting.forced_row(label, measured, entry, parameters, window, record if sigma else None)
+        fig = plotting.forced_figure([row], title, _footer(parameters, sigma, step) +
+                                     f"\nTime history and Lissajous figure: the last {SHOWN_PERIODS} forcing periods "
+                                     f"(T = {T:.4g} s); map and readings after t = {used['t_transient']:.4g} s.")
+        for warning in used["warnings"]:
+            print(f"phaseplane run: warning: {warning}", file=sys.stderr)
+    inputs = {"M_ext": M_const, "m_ext_sine": dict(zip(("amplitude", "omega"), args.m_ext_sine or ())) or None,
+              "m_ext_csv": ({"file": args.m_ext_csv, "columns": list(args.m_ext_columns)} if args.m_ext_csv
+                            else None)}
+    run = {"t_stop": t_stop, "step": step, "free": args.free, "noise": noise, "noise_sigma": sigma,
+           "seed": args.seed, "fmu": str(fmu)}
+    (out / f"{args.name}.json").write_text(json.dumps({"parameters": parameters, "inputs": inputs, "run": run,
+                                                       **entry}, indent=1) + "\n")
     plotting.save(fig, out / args.name)
     print(f"phaseplane run: wrote {args.name}.csv, .json, .png, .svg in {out}", file=sys.stderr)
     return 0
-
-
-def _default_t_stop(args, parameters):
-    """10 s free, else 10 forcing periods rounded to whole steps, s."""
-    if args.free or not parameters["omega"] > 0:
-        return 10.0
-    return args.step * round(10 * 2.0 * math.pi / parameters["omega"] / args.step)
 
 
 def _external_moment(args, constant):
@@ -142,62 +184,126 @@ def _external_moment(args, constant):
     return (lambda t: sum(part(t) for part in parts)), end
 
 
-def _analysis_omega(args, parameters):
-    """Forcing frequency for the analyses, rad/s, or None when nothing is known to force periodically."""
+def _known_omega(args, parameters):
+    """Forcing frequency known before the run, rad/s: --omega, the generator's, the sine's; else None."""
     if args.omega is not None:
-        if not args.omega > 0:
-            raise UsageError(f"--omega must be > 0, got {args.omega}")
         return args.omega
     if parameters["M_w0"] != 0.0 and parameters["omega"] > 0.0:
         return parameters["omega"]
     if args.m_ext_sine and args.m_ext_sine[1] > 0.0:
         return args.m_ext_sine[1]
-    if args.m_ext_csv:
-        print("phaseplane run: no forcing frequency known for the measured moment (give --omega); "
-              "reporting the free-motion readings only", file=sys.stderr)
     return None
 
 
-def _footer(parameters, sigma=0.0):
+def _run_title(args, parameters, constant):
+    """What was run, e.g. "run: M_w = 1 sin(1 t) N.m" or "run: free vibration from alpha = 0.05 rad"."""
+    if args.free:
+        parts = [f"free vibration from alpha = {parameters['alpha_start']:g} rad"]
+    else:
+        parts = []
+        if parameters["M_w0"] != 0.0:
+            gap = f", generator freeplay {parameters['luz_gen']:g} N.m" if parameters["luz_gen"] else ""
+            parts.append(f"M_w = {parameters['M_w0']:g} sin({parameters['omega']:g} t + {parameters['phi']:g}) "
+                         f"N.m{gap}")
+        if args.m_ext_sine:
+            parts.append(f"M_ext = {args.m_ext_sine[0]:g} sin({args.m_ext_sine[1]:g} t) N.m")
+        if args.m_ext_csv:
+            parts.append(f"M_ext measured, from {Path(args.m_ext_csv).name}")
+        if constant:
+            parts.append(f"M_ext = {constant:g} N.m")
+        parts = parts or ["no input, from the start state"]
+    return f"phaseplane run {args.name}: " + " + ".join(parts)
+
+
+def _footer(parameters, sigma, step):
     stated = ", ".join(f"{name}={value:g}" for name, value in parameters.items())
-    return f"Parameters: {stated}" + (f"; noise sigma={sigma:.3g} rad" if sigma else "")
+    noise = f"; noise sigma={sigma:.3g} rad" if sigma else ""
+    return f"Parameters: {stated}; step {step:.4g} s{noise}"
 
 
 def _register_analyze(subparsers):
     p = subparsers.add_parser("analyze", help="the phase-plane readings of any forced record CSV",
-                              description="Loop area, harmonics, THD, Poincaré-map reading and 0-1 test of a "
-                                          "record forced at OMEGA (simulated or measured).")
+                              description="Loop area, harmonics, THD, Poincaré-map reading (period-N, "
+                                          "quasi-periodic, chaotic or undetermined, and why) and 0-1 test of a "
+                                          "periodically forced record, simulated or measured. What is not given "
+                                          "is found in the record and reported: the forcing frequency (from the "
+                                          "input column), the end of the transient, the noise level.")
     p.add_argument("record", metavar="RECORD.csv")
     p.add_argument("--time-column", default="time", help="time column, s (default time)")
     p.add_argument("--input-column", default="M_w", help="input moment column, N.m (default M_w)")
     p.add_argument("--output-column", default="alpha", help="response angle column, rad (default alpha)")
-    p.add_argument("--omega", type=float, required=True, help="forcing angular frequency, rad/s")
-    p.add_argument("--t-transient", type=float, default=0.0, help="samples before this time are left out, s")
-    p.add_argument("--noise-sigma", type=float, help="standard deviation of the noise on the response, rad")
+    p.add_argument("--velocity-column", help="angular velocity column, rad/s, for the map's points (default: "
+                                             "alpha_dot if the record has it, else estimated from the angle)")
+    p.add_argument("--omega", type=float, help="forcing angular frequency, rad/s (default: estimated from the "
+                                               "input column)")
+    p.add_argument("--t-transient", type=float, help="samples before this time are left out, s (default: found "
+                                                     "where the stroboscopic map settles)")
+    p.add_argument("--noise-sigma", type=float, help="standard deviation of the noise on the response, rad "
+                                                     "(default: estimated from the record; 0: exact)")
+    p.add_argument("--max-period", type=int, default=16, help="largest period the map reading reports (default 16)")
     p.add_argument("--json", action="store_true", help="print all readings as JSON")
+    _one_line_errors(p)
     p.set_defaults(func=_analyze)
 
 
 def _analyze(args):
-    from ..analysis.readings import analyze
+    from ..analysis.readings import analyze, map_summary
     from ..records import read_record
 
-    if args.noise_sigma is not None and not args.noise_sigma >= 0:
-        raise UsageError(f"--noise-sigma must be >= 0, got {args.noise_sigma}")
+    if args.noise_sigma is not None and not (math.isfinite(args.noise_sigma) and args.noise_sigma >= 0):
+        raise UsageError(f"--noise-sigma must be >= 0, got {args.noise_sigma:g}")
+    if args.max_period < 1:
+        raise UsageError(f"--max-period must be >= 1, got {args.max_period}")
     columns = [args.time_column, args.input_column, args.output_column]
     record = read_record(args.record, columns)
+    velocity = args.velocity_column
+    if velocity is None and "alpha_dot" not in columns:
+        with open(args.record) as f:
+            velocity = "alpha_dot" if "alpha_dot" in (name.strip().strip('"') for name in f.readline().split(",")) \
+                else None
+    alpha_dot = read_record(args.record, [args.time_column, velocity])[velocity] if velocity else None
     t, M_w, alpha = (record[name] for name in columns)
-    readings = analyze(t, M_w, alpha, args.omega, t_transient=args.t_transient, noise_sigma=args.noise_sigma)
+    readings = analyze(t, M_w, alpha, args.omega, t_transient=args.t_transient, noise_sigma=args.noise_sigma,
+                       max_period=args.max_period, alpha_dot=alpha_dot)
+    for warning in readings["warnings"]:
+        print(f"phaseplane analyze: warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(readings, indent=1))
         return 0
     first, strobe = readings["first_harmonic"], readings["poincare"]
-    chaos = "n/a (too few map points)" if readings["chaos_01"] is None else f"{readings['chaos_01']:.3f}"
-    print(f"first harmonic    B1 = {first['amplitude']:.6g}, lag psi1 = {first['phase']:.6g} rad\n"
+    found = {"omega": "given" if args.omega is not None else f"+- {readings['omega_stderr']:.2g}, from the input",
+             "t_transient": "given" if args.t_transient is not None else "found where the map settles",
+             "noise_sigma": "given" if args.noise_sigma is not None else "estimated from the record"}
+    chaos = "n/a (the map is periodic or too short)" if readings["chaos_01"] is None else f"{readings['chaos_01']:.3f}"
+    print(f"omega             {readings['omega']:.9g} rad/s ({found['omega']})\n"
+          f"transient until   t = {readings['t_transient']:.6g} s ({found['t_transient']})\n"
+          f"noise sigma       {readings['noise_sigma']:.3g} rad ({found['noise_sigma']})\n"
+          f"first harmonic    B1 = {first['amplitude']:.6g} rad, lag psi1 = {first['phase']:.6g} rad\n"
           f"THD               {readings['thd']:.4g}\n"
           f"loop area         {readings['loop_area']:.6g} J/cycle "
           f"(pi M1 B1 sin psi1 = {readings['loop_area_first_harmonic']:.6g})\n"
-          f"Poincaré map      {strobe['classification']}, {strobe['distinct']} distinct of "
-          f"{len(strobe['points'])} points\n"
-          f"0-1 test K        {chaos}")
+          f"Poincaré map      {map_summary(readings)}; {strobe['distinct']} distinct of "
+          f"{len(strobe['points'])} points" + (f"\n                  {strobe['reason']}" if strobe["reason"] else "")
+          + f"\n0-1 test K        {chaos}")
     return 0
+
+
+def _one_line_errors(parser):
+    """argparse's own errors (a bad option or number, an unknown argument) in one line with exit code 2.
+
+    An unknown argument would otherwise reach the top-level parser, which
+    prints its usage first: the subcommand's parser refuses it itself.
+    """
+    def error(message):
+        parser.exit(2, f"phaseplane: error: {parser.prog.split()[-1]}: {message} (see {parser.prog} --help)\n")
+
+    parse_known_args = parser.parse_known_args
+
+    def parse_all(args=None, namespace=None):
+        namespace, extras = parse_known_args(args, namespace)
+        if extras:
+            error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
+    parser.error = error
+    parser.parse_known_args = parse_all

@@ -8,6 +8,7 @@ SVG hash salt, no date, no software version), so that the same command
 gives the same files.
 """
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -16,6 +17,7 @@ from matplotlib.figure import Figure
 
 from ..analysis.lissajous import ellipse_eq13
 from ..analysis.poincare import poincare_map
+from ..analysis.readings import map_summary
 
 # Fixed salt for the ids in SVG files; without it they are random per run.
 _RC = {"svg.hashsalt": "phaseplane", "font.size": 8, "axes.titlesize": 8, "lines.linewidth": 0.8}
@@ -23,6 +25,9 @@ _RC = {"svg.hashsalt": "phaseplane", "font.size": 8, "axes.titlesize": 8, "lines
 # make the SVG heavy.
 MAX_LINE_SAMPLES = 4000
 FOOTER_Y = 0.01
+# Footer font size (pt) and its line height (in); the bottom margin makes room for all its lines.
+FOOTER_SIZE = 7
+FOOTER_LINE = FOOTER_SIZE * 1.25 / 72
 # Forcing phases of the Poincaré-map panels, rad.
 MAP_PHASES = tuple(np.arange(8) * np.pi / 4)
 
@@ -33,8 +38,8 @@ def _thin(*arrays):
     return [np.asarray(a)[::step] for a in arrays]
 
 
-def time_panel(ax, t, alpha, reference=None, reference_label=None, clean=None):
-    """alpha(t) in mrad; optionally a reference curve (dashed) and the noise-free alpha under a noisy one.
+def time_panel(ax, t, alpha, reference=None, reference_label=None, clean=None, moment=None):
+    """alpha(t) in mrad; optionally a reference curve (dashed), the noise-free alpha under a noisy one, the input.
 
     Parameters
     ----------
@@ -49,7 +54,16 @@ def time_panel(ax, t, alpha, reference=None, reference_label=None, clean=None):
         Its legend entry.
     clean : array_like, optional
         The noise-free angle, rad, drawn on top of a noisy ``alpha``.
+    moment : array_like, optional
+        The input moment M_w, N.m, drawn on a second axis (right).
     """
+    if moment is not None:
+        t_m, M = _thin(t, moment)
+        twin = ax.twinx()
+        twin.plot(t_m, M, color="C1", lw=0.6, alpha=0.8)
+        twin.set_ylabel("M_w [N.m]", color="C1")
+        twin.tick_params(axis="y", colors="C1")
+        ax.plot([], [], color="C1", lw=0.6, label="M_w (right)")  # its legend entry
     t, alpha, *rest = _thin(t, alpha, *(x for x in (reference, clean) if x is not None))
     ax.plot(t, 1e3 * alpha, color="C0" if clean is None else "0.6", label="alpha" if clean is None else "alpha + noise")
     if reference is not None:
@@ -122,25 +136,39 @@ def poincare_panel(ax, points, phases):
                 label=f"{np.degrees(phase):.0f} deg")
     ax.set_xlabel("alpha [mrad]")
     ax.set_ylabel("alpha_dot [rad/s]")
-    ax.legend(loc="upper left", fontsize=5, ncol=2, markerscale=2, title="forcing phase", title_fontsize=5)
+    # beside the panel, never over its points
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=6, markerscale=2,
+              title="forcing\nphase", title_fontsize=6, handletextpad=0.2)
 
 
-def _grid(rows, columns, title, footer):
-    fig = Figure(figsize=(3.4 * columns, 2.4 * rows + 1.0))
+def _wrapped(footer, width_in):
+    """The footer with each line wrapped at commas/blanks to fit a figure ``width_in`` inches wide."""
+    chars = int(width_in * 72 / (0.55 * FOOTER_SIZE))  # a character is about 0.55 em
+    return "\n".join(textwrap.fill(line, chars) for line in footer.split("\n"))
+
+
+def _grid(rows, columns, title, footer, width=3.4):
+    """Figure of rows x columns panels, its title, and the footer wrapped to fit; (fig, axes, footer lines)."""
+    footer = _wrapped(footer, width * columns)
+    lines = footer.count("\n") + 1
+    fig = Figure(figsize=(width * columns, 2.4 * rows + 0.6 + lines * FOOTER_LINE))
     axes = fig.subplots(rows, columns, squeeze=False)
     fig.suptitle(title, fontsize=9)
-    fig.text(0.5, FOOTER_Y, footer, ha="center", va="bottom", fontsize=6)
-    return fig, axes
+    fig.text(0.5, FOOTER_Y, footer, ha="center", va="bottom", fontsize=FOOTER_SIZE)
+    return fig, axes, lines
 
 
-def _finish(fig, axes):
-    """Fixed margins (tight_layout would cost a full extra draw); legends on the first row only."""
+def _finish(fig, axes, footer_lines, right=0.98):
+    """Fixed margins (tight_layout would cost a full extra draw); legends on the first row only.
+
+    The bottom margin holds the x labels and every line of the footer.
+    """
     for ax in axes[1:].flat:
         ax.get_legend().remove()
-    rows = axes.shape[0]
     height = fig.get_figheight()
-    fig.subplots_adjust(left=0.08, right=0.98, wspace=0.32, hspace=0.55,
-                        top=1 - 0.95 / height, bottom=(0.55 + 0.1 * rows) / height)
+    footer = FOOTER_Y * height + footer_lines * FOOTER_LINE
+    fig.subplots_adjust(left=0.08, right=right, wspace=0.45, hspace=0.6,
+                        top=1 - 0.8 / height, bottom=(footer + 0.45) / height)
     return fig
 
 
@@ -156,14 +184,14 @@ def noise_figure(rows, title, footer):
         Figure title and the parameters line.
     """
     with matplotlib.rc_context(_RC):
-        fig, axes = _grid(len(rows), 2, title, footer)
+        fig, axes, lines = _grid(len(rows), 2, title, footer)
         for row, (full, zoom) in zip(rows, axes):
             time_panel(full, row["t"], row["alpha"], clean=row["clean"])
             full.set_title(row["label"])
             inside = (row["t"] >= row["zoom"][0]) & (row["t"] <= row["zoom"][1])
             time_panel(zoom, row["t"][inside], row["alpha"][inside], clean=row["clean"][inside])
             zoom.set_title(f"zoom {row['zoom'][0]:g}-{row['zoom'][1]:g} s, {row['noise']}")
-        return _finish(fig, axes)
+        return _finish(fig, axes, lines)
 
 
 def free_figure(rows, title, footer):
@@ -173,18 +201,19 @@ def free_figure(rows, title, footer):
     ----------
     rows : list of dict
         Per variant: ``label``, ``t`` (s), ``alpha`` (rad), ``alpha_dot``
-        (rad/s), ``band`` and ``dead_zone`` (rad, or None), ``reading`` (str).
+        (rad/s), ``band`` and ``dead_zone`` (rad, or None), ``reading`` (str),
+        optionally ``M_w`` (N.m: an input, drawn beside alpha).
     title, footer : str
         Figure title and the parameters line.
     """
     with matplotlib.rc_context(_RC):
-        fig, axes = _grid(len(rows), 2, title, footer)
+        fig, axes, lines = _grid(len(rows), 2, title, footer)
         for row, (history, portrait) in zip(rows, axes):
-            time_panel(history, row["t"], row["alpha"])
+            time_panel(history, row["t"], row["alpha"], moment=row.get("M_w"))
             history.set_title(row["label"])
             phase_portrait_panel(portrait, row["alpha"], row["alpha_dot"], row["band"], row["dead_zone"])
             portrait.set_title(row["reading"])
-        return _finish(fig, axes)
+        return _finish(fig, axes, lines)
 
 
 def forced_figure(rows, title, footer):
@@ -202,7 +231,7 @@ def forced_figure(rows, title, footer):
         Figure title and the parameters line.
     """
     with matplotlib.rc_context(_RC):
-        fig, axes = _grid(len(rows), 3, title, footer)
+        fig, axes, lines = _grid(len(rows), 3, title, footer, width=3.6)
         for row, (history, figure, strobe) in zip(rows, axes):
             time_panel(history, row["t"], row["alpha"], row["static"], "M_w/k", row["clean"])
             history.set_title(row["label"])
@@ -210,7 +239,7 @@ def forced_figure(rows, title, footer):
             figure.set_title(row["lissajous_reading"])
             poincare_panel(strobe, row["poincare"], row["phases"])
             strobe.set_title(row["map_reading"])
-        return _finish(fig, axes)
+        return _finish(fig, axes, lines, right=0.92)
 
 
 def save(fig, stem, dpi=110):
@@ -232,42 +261,42 @@ def save(fig, stem, dpi=110):
 # --- rows of the figures, from records and their readings ---------------------------
 
 def free_row(label, record, entry, parameters):
-    """One row of a free-vibration figure: alpha(t) and the phase portrait, with the resting state read."""
+    """One row of a two-panel figure: alpha(t) (and the input, if any) and the phase portrait, the resting state read."""
     rest = entry["rest"]
     state = f"stuck at {rest['alpha_end'] * 1e3:.2f} mrad\nfrom t = {rest['t_stop']:.2f} s" if rest["stuck_end"] \
         else f"still moving at the end,\nalpha = {rest['alpha_end'] * 1e3:.3f} mrad"
     band = rest["resting_band"] if parameters["M_TS0"] > 0 else None
     return {"label": label, "t": record["time"], "alpha": record["alpha"],
             "alpha_dot": record["alpha_dot"], "band": band, "dead_zone": parameters["alpha_0"] or None,
-            "reading": f"phase portrait: {state}"}
+            "M_w": record["M_w"] if np.any(record["M_w"]) else None, "reading": f"phase portrait: {state}"}
 
 
-def forced_row(label, record, entry, parameters, window, t_transient, clean=None):
-    """One row of a forced figure: alpha(t) and Lissajous figure over ``window``, Poincaré map after ``t_transient``.
+def forced_row(label, record, entry, parameters, window, clean=None):
+    """One row of a forced figure: alpha(t) and Lissajous figure over ``window``, Poincaré map of the steady part.
+
+    The map is sampled at the forcing's phases as the readings found them
+    (their omega, phase-zero instant t0 and end of the transient).
 
     Parameters
     ----------
     label : str
         Row title.
     record : dict of numpy.ndarray
-        The forced record.
+        The forced record (``alpha_dot`` as simulated).
     entry : dict
         Its :func:`phaseplane.analysis.experiment.forced_readings`.
     parameters : dict
-        FMU start values (k for the quasi-static response M_w/k, omega).
+        FMU start values (k for the quasi-static response M_w/k).
     window : (float, float)
         Time span of the time history and Lissajous figure, s.
-    t_transient : float
-        Start of the Poincaré map, s.
     clean : dict of numpy.ndarray, optional
         The noise-free record under a noisy one.
     """
     readings, linear = entry["readings"], entry["linear_model"]
     t = record["time"]
     inside = (t >= window[0]) & (t <= window[1])
-    strobe = poincare_map(t, record["alpha"], record["alpha_dot"], parameters["omega"], t_transient=t_transient,
-                          phases=MAP_PHASES)
-    chaos = readings["chaos_01"]
+    strobe = poincare_map(t, record["alpha"], record["alpha_dot"], readings["omega"],
+                          t_transient=readings["t_transient"], phases=MAP_PHASES, t0=readings["poincare"]["t0"])
     return {"label": label, "t": t[inside], "alpha": record["alpha"][inside],
             "static": record["M_w"][inside] / parameters["k"], "clean": None if clean is None else clean["alpha"][inside],
             "M_w": record["M_w"][inside],
@@ -275,5 +304,5 @@ def forced_row(label, record, entry, parameters, window, t_transient, clean=None
             "poincare": strobe, "phases": MAP_PHASES,
             "lissajous_reading": f"loop area {readings['loop_area']:.3g} J/cycle\npi M B1 sin psi1 = "
                                  f"{readings['loop_area_first_harmonic']:.3g} J",
-            "map_reading": f"map: {readings['poincare']['classification']}, {readings['poincare']['distinct']} "
-                           f"distinct" + ("" if chaos is None else f"\n0-1 test K = {chaos:.2f}")}
+            "map_reading": f"map: {map_summary(readings)}\nafter t = {readings['t_transient']:.3g} s, "
+                           f"{len(readings['poincare']['points'])} periods"}

@@ -31,6 +31,7 @@ from pathlib import Path
 
 
 from ..analysis.experiment import forced_readings, free_readings
+from ..analysis.readings import map_summary
 from ..fmi.driver import FmuRunner
 from ..model.parameters import DEFAULTS, PARAMETERS
 from ..noise import sigma_from_power
@@ -224,8 +225,8 @@ def figures(results, config):
 
 def _forced_row(results, variant, experiment, config):
     clean = results[variant, "forced"][0] if experiment == "forced_noise" else None
-    return plotting.forced_row(variant_label(variant), *results[variant, experiment], variant_parameters(variant, free=False),
-                      config.plot_window, config.t_transient, clean)
+    return plotting.forced_row(variant_label(variant), *results[variant, experiment],
+                               variant_parameters(variant, free=False), config.plot_window, clean)
 
 
 def _noise_row(results, variant, config, noise):
@@ -252,7 +253,7 @@ def report(summary):
     for run in (r for r in runs if r["experiment"] != "free"):
         r = run["readings"]
         chaos = "n/a" if r["chaos_01"] is None else f"{r['chaos_01']:.2f}"
-        lines.append(f"| {run['variant']} | {run['experiment']} | {r['poincare']['classification']} "
+        lines.append(f"| {run['variant']} | {run['experiment']} | {map_summary(r).split(',')[0]} "
                      f"| {r['poincare']['distinct']} | {r['first_harmonic']['amplitude']:.5g} "
                      f"| {r['first_harmonic']['phase']:.4g} | {r['thd']:.3g} | {r['loop_area']:.5g} "
                      f"| {r['loop_area_first_harmonic']:.5g} | {run['linear_model']['loop_area']:.5g} "

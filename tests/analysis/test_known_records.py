@@ -13,8 +13,8 @@ from phaseplane.analysis.readings import analyze
 from known_records import RECORDS
 
 # What an undetermined record's reason must say.
-REASONS = {"1.5 periods": "at least 2", "chaos on 40 periods": "too few", "still ringing at the end": "still settling",
-           "noise 3 times the motion": "noise too large"}
+REASONS = {"1.5 periods": "too few periods", "chaos on 40 periods": "too few periods",
+           "still ringing at the end": "still settling", "noise 3 times the motion": "noise too large"}
 
 
 @functools.lru_cache(maxsize=None)
@@ -38,7 +38,7 @@ def test_reading_is_the_records_kind(name, fmu_path):
     elif kind == "quasi-periodic":
         assert strobe["period"] is None and readings["chaos_01"] <= 0.3 and strobe["determinism"] < 0.6
     else:
-        assert strobe["period"] is None and REASONS[name] in strobe["reason"]
+        assert strobe["period"] is None and strobe["reason"].startswith(REASONS[name] + ": ")
     # the forcing frequency was found in the input, and reported with the transient used
     t = record["time"]
     assert t[0] <= readings["t_transient"] < t[-1]

@@ -64,7 +64,7 @@ def test_period_beyond_max_period_is_undetermined_and_says_so():
     pm = np.column_stack([np.cos(turn), np.sin(turn)])  # 5 separate points
     result = classify_map(pm, max_period=4)
     assert (result["classification"], result["period"]) == ("undetermined", None)
-    assert "period 5, above max_period = 4" in result["reason"]
+    assert result["reason"] == "period above max_period: periodic with period 5 > 4"
     assert classify_map(pm)["period"] == 5
 
 
@@ -84,7 +84,7 @@ def test_short_quasi_periodic_map_is_undetermined_for_want_of_periods():
     pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
     result = classify_map(pm)
     assert (result["classification"], result["chaos_01"]) == ("undetermined", None)
-    assert "61 periods" in result["reason"] and "too few" in result["reason"]
+    assert result["reason"].startswith("too few periods: ") and "61 periods" in result["reason"]
 
 
 def noisy_record(sigma, periods, subharmonic=1, seed=11):

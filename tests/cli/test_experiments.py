@@ -25,7 +25,12 @@ def record_csv(tmp_path):
 
 
 def one_line_error(capsys, argv, *words):
-    assert main(argv) == 2
+    """The command fails with exit code 2 and one line on stderr (argparse's own errors exit from parse_args)."""
+    try:
+        code = main(argv)
+    except SystemExit as e:
+        code = e.code
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and err.startswith("phaseplane: error:"), err
     for word in words:
@@ -95,3 +100,87 @@ def test_console_script_reports_one_line(record_csv):
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "no column 'time', 'M_w', 'angle'" in done.stderr
+
+
+def test_analyze_finds_omega_transient_and_noise_in_the_record(tmp_path, capsys):
+    # the issue's period-2 response, sampled every 0.0137 s from t = 500 s, forced at 2 rad/s (not given)
+    t = 500.0 + np.arange(0.0, 60 * math.pi, 0.0137)
+    alpha = 0.01 * np.sin(2 * t) + 0.004 * np.sin(t + 0.3)
+    write_record(tmp_path / "p2.csv", {"time": t, "M_w": np.sin(2 * t + 0.4), "alpha": alpha})
+    assert main(["analyze", str(tmp_path / "p2.csv"), "--json"]) == 0
+    readings = json.loads(capsys.readouterr().out)
+    assert readings["omega"] == pytest.approx(2.0, rel=1e-9)
+    assert t[0] <= readings["t_transient"] < t[0] + math.pi
+    assert readings["poincare"]["classification"] == "period-2"
+    # read at multiples of omega/2: the sub-harmonic is the first component, the forcing's the second
+    amplitude = readings["harmonics"]["amplitude"]
+    assert amplitude[0] == pytest.approx(0.004, rel=1e-3) and amplitude[1] == pytest.approx(0.01, rel=1e-3)
+    assert readings["first_harmonic"]["amplitude"] == pytest.approx(0.01, rel=1e-3)
+    assert readings["thd"] == pytest.approx(0.4, rel=1e-2)
+    assert main(["analyze", str(tmp_path / "p2.csv")]) == 0
+    text = capsys.readouterr().out
+    assert "2 rad/s" in text and "from the input" in text and "period-2" in text
+
+
+def test_analyze_warns_of_an_omega_the_input_contradicts(record_csv, capsys):
+    argv = ["analyze", str(record_csv), "--time-column", "t", "--input-column", "M", "--omega", "1.01", "--json"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "warning: omega = 1.01 rad/s was given" in captured.err
+    assert json.loads(captured.out)["omega"] == 1.01
+
+
+def test_analyze_and_run_errors_are_one_line(fmu_path, record_csv, tmp_path, capsys):
+    t = np.arange(0.0, 50.0, 0.01)
+    write_record(tmp_path / "flat.csv", {"time": t, "M_w": np.zeros_like(t), "alpha": np.sin(t)})
+    one_line_error(capsys, ["analyze", str(tmp_path / "flat.csv")], "omega not given", "constant")
+    one_line_error(capsys, ["analyze", str(record_csv), "--noise-sigma", "-1"], "--noise-sigma")
+    one_line_error(capsys, ["analyze", str(record_csv), "--omega", "abc"], "invalid float value: 'abc'")
+    fmu = ["--fmu", str(fmu_path), "--out", str(tmp_path)]
+    one_line_error(capsys, ["run", "--step", "0", *fmu], "--step must be a number of seconds > 0")
+    one_line_error(capsys, ["run", "--t-stop", "0", *fmu], "--t-stop must be a number of seconds > 0")
+    one_line_error(capsys, ["run", "--t-stop", "nan", *fmu], "--t-stop")
+    one_line_error(capsys, ["run", "--name", "../../x", *fmu], "--name must be a plain file name")
+    one_line_error(capsys, ["run", "--t-transient", "20", "--t-stop", "10", *fmu], "not before the stop time")
+    one_line_error(capsys, ["run", "--bogus", *fmu], "unrecognized arguments: --bogus")
+    one_line_error(capsys, ["paper", "--workers", "x", "--out", str(tmp_path)], "invalid int value")
+    assert not (tmp_path.parent / "x.csv").exists()
+
+
+def test_run_table_1_defaults_read_period_1_and_record_what_was_run(fmu_path, tmp_path):
+    assert main(["run", "M_ext=0.05", "--fmu", str(fmu_path), "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "run.json").read_text())
+    assert result["readings"]["poincare"]["classification"] == "period-1"
+    assert result["inputs"]["M_ext"] == 0.05  # applied and recorded
+    T = 2 * math.pi  # Table 1: omega = 1 rad/s
+    assert result["run"]["step"] == pytest.approx(T / 256)
+    assert result["run"]["t_stop"] == pytest.approx(110 * T)
+    assert result["readings"]["omega"] == 1.0
+    # the default step divides the period: a sample at every stroboscopic instant
+    t = np.loadtxt(tmp_path / "run.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.allclose(t[::256], T * np.arange(111), rtol=0, atol=1e-9)
+
+
+def test_run_with_a_periodic_measured_moment_reads_it_forced(fmu_path, tmp_path):
+    t = np.linspace(0.0, 60.0, 6001)
+    write_record(tmp_path / "m.csv", {"time": t, "M": np.sin(1.5 * t)})
+    assert main(["run", "Ampl=0", "Luz=0", "T_kin=0", "T_stat=0", "--m-ext-csv", str(tmp_path / "m.csv"),
+                 "--fmu", str(fmu_path), "--out", str(tmp_path), "--step", "0.01"]) == 0
+    result = json.loads((tmp_path / "run.json").read_text())
+    assert result["readings"]["omega"] == pytest.approx(1.5, rel=1e-4)  # estimated from the input
+    assert result["inputs"]["m_ext_csv"] == {"file": str(tmp_path / "m.csv"), "columns": ["time", "M"]}
+
+
+def test_run_titles_say_what_was_run():
+    from argparse import Namespace
+
+    from phaseplane.cli.experiments import _run_title
+    from phaseplane.model.parameters import DEFAULTS
+
+    args = Namespace(free=False, m_ext_sine=None, m_ext_csv="rec/m.csv", name="run")
+    title = _run_title(args, dict(DEFAULTS, M_w0=0.0), 0.0)
+    assert "M_ext measured, from m.csv" in title and "free" not in title
+    assert "M_w = 1 sin(1 t + 0) N.m" in _run_title(Namespace(free=False, m_ext_sine=None, m_ext_csv=None, name="r"),
+                                                    dict(DEFAULTS), 0.0)
+    assert "free vibration from alpha = 0.05 rad" in _run_title(
+        Namespace(free=True, m_ext_sine=None, m_ext_csv=None, name="r"), dict(DEFAULTS, alpha_start=0.05), 0.0)
