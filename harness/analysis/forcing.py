@@ -15,6 +15,7 @@ import numpy as np
 import scipy.fft
 
 from .. import _validate
+from .sampling import noise_level
 
 # Harmonics of omega fitted with the fundamental: an input clipped by the
 # generator's freeplay (luz_gen) or distorted by the drive is periodic, not
@@ -23,6 +24,9 @@ N_HARMONICS = 10
 # Zero padding of the FFT: the coarse peak lies within 1/8 of a Rayleigh
 # bin 2 pi / span, well inside the fit's basin of convergence.
 PADDING = 4
+# A forced input repeats itself one period later within this share of its
+# standard deviation (or within its noise).
+REPEAT_TOLERANCE = 0.1
 # A forced input: the periodic fit explains at least this share of its variance
 # (a sinusoid of amplitude A in white noise of sigma explains A^2 / (A^2 + 2 sigma^2)).
 MIN_EXPLAINED = 0.2
@@ -92,6 +96,21 @@ def _fit(tau, M, omega, n):
     return design, coef, M - design @ coef, d_omega
 
 
+def _check_repeats(t, M, period):
+    """ValueError unless M(t + period) repeats M(t): within REPEAT_TOLERANCE of its spread, or within its noise.
+
+    A decay or a drift over a couple of "periods" can be fitted by a periodic
+    function too; a forcing repeats itself.
+    """
+    early = t <= t[-1] - period
+    difference = np.interp(t[early] + period, t, M) - M[early]
+    allowed = REPEAT_TOLERANCE * np.std(M) + 3.0 * np.sqrt(2.0) * noise_level(t, M)
+    rms = float(np.sqrt(np.mean(difference**2)))
+    if rms > allowed:
+        raise ValueError(f"the input moment is not periodic: one period ({period:.4g} s) later it differs by "
+                         f"{rms:.3g} RMS, {rms / np.std(M):.0%} of its spread (give omega)")
+
+
 def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30):
     """Angular frequency of a periodic input: FFT peak refined by a periodic least-squares fit.
 
@@ -119,8 +138,9 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30):
     Raises
     ------
     ValueError
-        If the input is constant, or the fit explains less than MIN_EXPLAINED
-        of its variance (not a periodic forcing: give omega instead).
+        If the input is constant, the fit explains less than MIN_EXPLAINED
+        of its variance, or the input does not repeat itself one period
+        later (not a periodic forcing: give omega instead).
     """
     t, M = _validate.record(t, M=M)
     n_harmonics = _validate.count(n_harmonics, "n_harmonics")
@@ -149,6 +169,7 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30):
     if explained < MIN_EXPLAINED:
         raise ValueError(f"the input moment is not periodic: a periodic fit explains {100 * explained:.0f} % "
                          "of its variance (give omega)")
+    _check_repeats(t, M, 2.0 * np.pi / omega)
     a, b = coef[1], coef[n + 1]  # a sin + b cos = A sin(omega tau + theta)
     theta = np.arctan2(b, a)
     return Forcing(

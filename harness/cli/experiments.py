@@ -203,8 +203,8 @@ def _run_title(args, parameters, constant):
         parts = []
         if parameters["M_w0"] != 0.0:
             gap = f", generator freeplay {parameters['luz_gen']:g} N.m" if parameters["luz_gen"] else ""
-            parts.append(f"M_w = {parameters['M_w0']:g} sin({parameters['omega']:g} t + {parameters['phi']:g}) "
-                         f"N.m{gap}")
+            phase = f" + {parameters['phi']:g}" if parameters["phi"] else ""
+            parts.append(f"M_w = {parameters['M_w0']:g} sin({parameters['omega']:g} t{phase}) N.m{gap}")
         if args.m_ext_sine:
             parts.append(f"M_ext = {args.m_ext_sine[0]:g} sin({args.m_ext_sine[1]:g} t) N.m")
         if args.m_ext_csv:
@@ -212,7 +212,7 @@ def _run_title(args, parameters, constant):
         if constant:
             parts.append(f"M_ext = {constant:g} N.m")
         parts = parts or ["no input, from the start state"]
-    return f"phaseplane run {args.name}: " + " + ".join(parts)
+    return f"{args.name}: " + " + ".join(parts)
 
 
 def _footer(parameters, sigma, step):

@@ -143,7 +143,7 @@ def poincare_panel(ax, points, phases):
 
 def _wrapped(footer, width_in):
     """The footer with each line wrapped at commas/blanks to fit a figure ``width_in`` inches wide."""
-    chars = int(width_in * 72 / (0.55 * FOOTER_SIZE))  # a character is about 0.55 em
+    chars = int(width_in * 72 / (0.62 * FOOTER_SIZE))  # DejaVu Sans: about 0.6 em a character
     return "\n".join(textwrap.fill(line, chars) for line in footer.split("\n"))
 
 
@@ -158,7 +158,7 @@ def _grid(rows, columns, title, footer, width=3.4):
     return fig, axes, lines
 
 
-def _finish(fig, axes, footer_lines, right=0.98):
+def _finish(fig, axes, footer_lines, right=0.98, wspace=0.45):
     """Fixed margins (tight_layout would cost a full extra draw); legends on the first row only.
 
     The bottom margin holds the x labels and every line of the footer.
@@ -167,7 +167,7 @@ def _finish(fig, axes, footer_lines, right=0.98):
         ax.get_legend().remove()
     height = fig.get_figheight()
     footer = FOOTER_Y * height + footer_lines * FOOTER_LINE
-    fig.subplots_adjust(left=0.08, right=right, wspace=0.45, hspace=0.6,
+    fig.subplots_adjust(left=0.08, right=right, wspace=wspace, hspace=0.6,
                         top=1 - 0.8 / height, bottom=(footer + 0.45) / height)
     return fig
 
@@ -213,7 +213,8 @@ def free_figure(rows, title, footer):
             history.set_title(row["label"])
             phase_portrait_panel(portrait, row["alpha"], row["alpha_dot"], row["band"], row["dead_zone"])
             portrait.set_title(row["reading"])
-        return _finish(fig, axes, lines)
+        # room for the input's axis on the right of the time histories
+        return _finish(fig, axes, lines, wspace=0.7 if any(row.get("M_w") is not None for row in rows) else 0.45)
 
 
 def forced_figure(rows, title, footer):

@@ -68,3 +68,9 @@ def test_clipped_generator_and_a_square_wave():
 def test_no_forcing_frequency_is_an_error(M, message):
     with pytest.raises(ValueError, match=message):
         forcing_frequency(np.arange(2000) * 0.01, M)
+
+
+def test_a_decay_is_no_forcing_though_a_periodic_fit_matches_it():
+    t = np.linspace(0.0, 10.0, 1001)
+    with pytest.raises(ValueError, match="not periodic: one period"):
+        forcing_frequency(t, 0.5 * np.exp(-t))

@@ -180,7 +180,7 @@ def test_run_titles_say_what_was_run():
     args = Namespace(free=False, m_ext_sine=None, m_ext_csv="rec/m.csv", name="run")
     title = _run_title(args, dict(DEFAULTS, M_w0=0.0), 0.0)
     assert "M_ext measured, from m.csv" in title and "free" not in title
-    assert "M_w = 1 sin(1 t + 0) N.m" in _run_title(Namespace(free=False, m_ext_sine=None, m_ext_csv=None, name="r"),
+    assert "M_w = 1 sin(1 t) N.m" in _run_title(Namespace(free=False, m_ext_sine=None, m_ext_csv=None, name="r"),
                                                     dict(DEFAULTS), 0.0)
     assert "free vibration from alpha = 0.05 rad" in _run_title(
         Namespace(free=True, m_ext_sine=None, m_ext_csv=None, name="r"), dict(DEFAULTS, alpha_start=0.05), 0.0)
