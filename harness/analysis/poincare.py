@@ -306,12 +306,32 @@ def _drifts(p, noise, error, floor, period):
     return dof > 0 and statistic > chi2.isf(FALSE_ALARM, dof)
 
 
+def _distinct_clouds(p, noise, error, floor, group, mean):
+    """Whether every two of the clouds differ beyond what their means' noise, errors and rounding allow.
+
+    Two clouds of one orbit in the same state would make its period shorter:
+    a period whose clouds are not all distinct is a shorter one that drifts
+    (e.g. a transient spiralling in at about k turns a period, below the
+    rounding floor of a single return).
+    """
+    period = len(mean)
+    sd = np.stack([np.sqrt(np.sum(noise[group == k] ** 2, axis=0)) / np.sum(group == k) for k in range(period)])
+    err = np.stack([error[group == k].mean(axis=0) for k in range(period)])
+    z = ndtri(1.0 - FALSE_ALARM / (period * (period - 1) * p.shape[1]))
+    for k in range(period):
+        for j in range(k):
+            allowed = z * np.sqrt(sd[k] ** 2 + sd[j] ** 2) + err[k] + err[j] + floor
+            if np.all(np.abs(mean[k] - mean[j]) <= allowed):
+                return False
+    return True
+
+
 def period_test(points, noise, error, period, rtol=RTOL, atol=ATOL):
     """Whether a sequence returns to the same cloud every ``period`` rows, and its spread about the clouds.
 
     Every return is compared with the point it returns to, d_n = x[n +
     period] - x[n] (no cloud means fitted, so a transient or a drift cannot
-    hide in them). The differences must pass both (i) none beyond its
+    hide in them). The differences must pass (i) none beyond its
     Gaussian extreme for the number of differences (at FALSE_ALARM), after
     the deterministic allowance (the two points' error bounds and the
     rounding floor), (ii) where there is noise, a test of their sum of
@@ -319,7 +339,8 @@ def period_test(points, noise, error, period, rtol=RTOL, atol=ATOL):
     drifts along its returns (:func:`_drifts`): (i) catches one stray
     point, (ii) a small regular departure in every return, e.g. the two
     clouds of a period-2 map closer together than the noise, (iii) the
-    creep of a quasi-periodic orbit's near-returns or of a transient.
+    creep of a quasi-periodic orbit's near-returns or of a transient; and
+    the clouds of a period above 1 must all be distinct (:func:`_distinct_clouds`).
 
     Parameters
     ----------
@@ -351,6 +372,8 @@ def period_test(points, noise, error, period, rtol=RTOL, atol=ATOL):
     passed = passed and not _drifts(p, noise, error, floor, period)
     group = np.arange(len(p)) % period
     mean = np.stack([p[group == k].mean(axis=0) for k in range(period)])
+    if passed and period > 1:
+        passed = _distinct_clouds(p, noise, error, floor, group, mean)
     spread = np.sqrt(np.sum((p - mean[group]) ** 2, axis=0) / max(len(p) - period, 1))
     return bool(passed), spread
 

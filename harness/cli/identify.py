@@ -9,7 +9,7 @@ def register(subparsers):
         "identify", help="estimate J, mu, k, alpha_0, M_TK0, M_TS0 from a record of moment and angle",
         description="Fit simulations of the model (input = the record's moment, held over each step) to "
                     "the record's angle: equation-error guess, differential evolution on the record's "
-                    "beginning, least squares on the whole record. Prints the estimates with 95 %% "
+                    "beginning, least squares on the whole record. Prints the estimates with 95 % "
                     "confidence intervals, the correlations and warnings where the record does not "
                     "determine a parameter.")
     parser.add_argument("record", help="CSV file with a header line of column names")

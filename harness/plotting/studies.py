@@ -6,17 +6,42 @@ file, so nothing here touches the user's matplotlib backend or state.
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
+from .. import parameters as names
 from ..analysis.linear_model import linear_response
+from ..model.parameters import INPUTS, PARAMETERS
+
+
+# Units of the sweep's readings (phaseplane.studies.runs.READINGS); "-" = dimensionless.
+READING_UNITS = {"amplitude": "rad", "phase": "rad", "loop_area": "J", "map_period": "-", "thd": "-",
+                 "max_abs_alpha": "rad", "stick_fraction": "-"}
+# Ticks per heat-map axis at most: more overlap at this size.
+MAX_TICKS = 6
+
+
+def _unit(name):
+    """Unit of a swept name (FMU, Table 1 or noise name) or of a reading, for axis labels."""
+    if name in READING_UNITS:
+        return READING_UNITS[name]
+    if name in names.NOISE_NAMES:
+        return {"np": "rad2/Hz", "sigma": "rad"}[name]
+    fmu_name = next(iter(names.resolve({name: 0.0})[0]))
+    return ({**PARAMETERS, **INPUTS}[fmu_name].unit) or "-"
+
+
+def _label(name):
+    return f"{name} [{_unit(name)}]"
 
 
 def sweep_heatmap(table, reading, x, y, varied, path):
-    """Heat map PNG of ``reading`` over the swept names ``x`` and ``y``.
+    """Heat map PNG of ``reading`` over the swept names ``x`` and ``y``, axes and colour bar with units.
 
     ``varied`` are all the swept names. Each cell is the mean over the runs
     that fall in it (over the other swept names, or the samples of a random
     sweep): cells are the distinct values when there are at most 40 of each
-    (a grid), else 20 equal bins per axis.
+    (a grid), else 20 equal bins per axis. A reading that takes one value
+    everywhere is said in words, not drawn against a meaningless colour bar.
     """
     data = {name: np.asarray(table.column(name).to_pylist(), dtype=float) for name in (x, y, reading)}
     keep = np.isfinite(data[reading])
@@ -26,13 +51,24 @@ def sweep_heatmap(table, reading, x, y, varied, path):
     np.add.at(total, (y_index, x_index), data[reading][keep])
     np.add.at(count, (y_index, x_index), 1.0)
     with np.errstate(invalid="ignore"):
-        mean = total / count
+        mean = np.ma.masked_invalid(total / count)
     fig = Figure(figsize=(5.5, 4.2), layout="constrained")
     ax = fig.add_subplot()
-    mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(mean), shading="flat", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=reading)
     others = [name for name in varied if name not in (x, y)]
-    ax.set(xlabel=x, ylabel=y, title=f"{reading}" + (f" (mean over {', '.join(others)})" if others else ""))
+    title = f"{reading} [{_unit(reading)}]" + (f" (mean over {', '.join(others)})" if others else "")
+    values = mean.compressed()
+    if values.size and np.ptp(values) <= 1e-12 * max(1.0, float(np.max(np.abs(values)))):
+        ax.pcolormesh(x_edges, y_edges, np.ma.masked_where(mean.mask, np.ones(mean.shape)), shading="flat",
+                      cmap="Greys", vmin=0.0, vmax=8.0)  # the cells that have a value, in light grey
+        ax.text(0.5, 0.5, f"{reading} = {values[0]:.6g} everywhere", transform=ax.transAxes, ha="center",
+                va="center", fontsize=11, bbox={"facecolor": "white", "edgecolor": "0.5"})
+    else:
+        mesh = ax.pcolormesh(x_edges, y_edges, mean, shading="flat", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=f"{reading} [{_unit(reading)}]")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MaxNLocator(MAX_TICKS))
+        axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+    ax.set(xlabel=_label(x), ylabel=_label(y), title=title)
     fig.savefig(path, dpi=100)
 
 

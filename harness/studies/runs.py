@@ -32,7 +32,7 @@ READINGS = {
     "phase": pa.float64(),            # its lag behind M_w, rad
     "loop_area": pa.float64(),        # closed integral of M_w d(alpha) per cycle, J
     "map_classification": pa.string(),
-    "map_period": pa.int64(),         # null when not periodic
+    "map_period": pa.int64(),         # N of a period-N reading, else null
     "thd": pa.float64(),
     "max_abs_alpha": pa.float64(),    # rad, over the steady periods
     "stick_fraction": pa.float64(),   # of the steady time, from the FMU's stuck output

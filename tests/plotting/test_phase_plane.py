@@ -52,3 +52,27 @@ def test_same_figure_same_bytes(tmp_path):
     for a, b in zip(*paths):
         assert a.read_bytes() == b.read_bytes(), a.name
     assert paths[0][1].read_text().count("<svg") == 1
+
+
+def test_poincare_legend_lies_beside_the_panel_and_the_footer_fits():
+    footer = "Parameters: " + ", ".join(f"p{i}=0.{i}" for i in range(60))  # one long line
+    fig = plotting.forced_figure([forced_row()], "Fig. 12", footer)
+    fig.canvas.draw()
+    strobe = fig.axes[2]
+    legend = strobe.get_legend().get_window_extent()
+    assert legend.x0 >= strobe.get_window_extent().x1  # right of the map, over none of its points
+    width = fig.get_figwidth() * fig.dpi
+    text = next(t for t in fig.texts if t.get_text().startswith("Parameters"))
+    box = text.get_window_extent()
+    assert box.x0 >= 0 and box.x1 <= width and box.y0 >= 0  # wrapped inside the figure, not clipped
+    assert "\n" in text.get_text() and text.get_fontsize() >= 7
+    assert box.y1 < min(ax.get_window_extent().y0 for ax in fig.axes)  # below every panel
+
+
+def test_two_panel_figure_shows_the_input_when_given():
+    t = np.linspace(0.0, 10.0, 1001)
+    row = {"label": "run", "t": t, "alpha": 0.01 * np.sin(t), "alpha_dot": 0.01 * np.cos(t), "band": None,
+           "dead_zone": None, "M_w": 0.5 * np.exp(-t), "reading": "moving"}
+    fig = plotting.free_figure([row], "run: M_ext measured", "p")
+    moment = [ax for ax in fig.axes if ax.get_ylabel() == "M_w [N.m]"]
+    assert len(moment) == 1 and np.allclose(moment[0].get_lines()[0].get_ydata(), 0.5 * np.exp(-t[::1]))

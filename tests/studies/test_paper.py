@@ -115,3 +115,24 @@ def test_noise_leaves_first_harmonic_within_its_error(runs):
 def test_energy_balance_holds(runs):
     for run in runs.values():
         assert run["energy_residual"] < 1e-9
+
+
+def test_report_and_readings_agree_for_every_variant(runs, paper_runs):
+    from phaseplane.analysis.readings import map_summary
+
+    report = (paper_runs[0][0] / "report.md").read_text()
+    for variant in (1, 2, 3, 4):
+        for experiment in ("forced", "forced_noise"):
+            readings = runs[variant, experiment]["readings"]
+            strobe, K = readings["poincare"], readings["chaos_01"]
+            assert f"| {variant} | {experiment} | {map_summary(readings).split(',')[0]} |" in report
+            # the label and the numbers never contradict each other
+            if strobe["classification"].startswith("period-"):
+                assert strobe["period"] == strobe["distinct"] == int(strobe["classification"][7:]) and K is None
+            else:
+                assert strobe["period"] is None
+            assert (strobe["classification"] == "undetermined") == bool(strobe["reason"])
+    # Table 1 with friction, clean and noisy: period-1 (the paper's reading of variants 3 and 4)
+    for variant in (1, 3, 4):
+        for experiment in ("forced", "forced_noise"):
+            assert runs[variant, experiment]["readings"]["poincare"]["classification"] == "period-1"
