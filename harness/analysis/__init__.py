@@ -2,9 +2,12 @@
 
 - :mod:`.phase_portrait`: (alpha, alpha_dot) of a record;
 - :mod:`.lissajous`: alpha against M_w, loop area, the eq.-13 ellipse;
-- :mod:`.poincare`: stroboscopic maps and their period;
+- :mod:`.forcing`: the forcing frequency of a record, from its input;
+- :mod:`.sampling`: noise level, interpolation with its error, noise-aware derivative;
+- :mod:`.poincare`: stroboscopic maps and their reading (period-N, quasi-periodic, chaotic, undetermined);
+- :mod:`.transient`: where a response settles;
 - :mod:`.harmonics`: harmonic content, THD, spectrum;
-- :mod:`.chaos`: the 0-1 test;
+- :mod:`.chaos`: the 0-1 test, with noise, and a determinism test;
 - :mod:`.linear_model`: the linear model's response, eq. (17);
 - :mod:`.readings`: all readings of one forced record (:func:`analyze`);
 - :mod:`.experiment`: a simulated record against its model (energy balance, resting band).

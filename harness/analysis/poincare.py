@@ -8,16 +8,20 @@ stroboscopic instants (by interpolation, whatever the sampling step);
 :func:`strobe_periods` samples it at P phases of every period, the state of
 the motion over that period; :func:`read_map` reads such a sequence:
 
-- ``period-N``: the sequence returns to the same N clouds every N periods,
-  within what the noise (a chi-square test on all the residuals, and no
-  single residual beyond its Gaussian extreme) and the interpolation error
-  allow;
-- ``quasi-periodic``: not periodic, deterministic, and regular (0-1 test
-  K ~ 0): the points fill a closed curve;
+- ``period-N``: every return after N periods lands in the same cloud, N
+  distinct clouds, within what the noise (no return beyond its Gaussian
+  extreme, their sum of squares within its chi-square bound, no cloud
+  creeping along its returns) and the interpolation error allow
+  (:func:`period_test`), and the noise small enough for departures of a
+  quarter of the motion's amplitude to show (:func:`resolution`);
+- ``quasi-periodic``: not periodic, deterministic (:func:`phaseplane.analysis.chaos.determinism`)
+  and regular (0-1 test K ~ 0): the points fill a closed curve;
 - ``chaotic``: not periodic, deterministic and sensitive (0-1 test K ~ 1);
-- ``undetermined``, with the reason: too few periods, still settling, a
-  period above ``max_period``, no deterministic rule above the noise, or an
-  inconclusive 0-1 test.
+- ``undetermined``, with the reason: too few periods, still settling, noise
+  too large, a period above ``max_period``, or an inconclusive 0-1 test.
+
+The thresholds are statistical (a false alarm of 1e-6 for noise alone) or
+physical (RESOLUTION, RTOL), not fitted to particular records.
 """
 
 import numpy as np
@@ -32,9 +36,9 @@ from .sampling import interpolate
 # absolute: a return closer than this is the same point. Far above the exact
 # solver's rounding (~1e-12); what a transient leaves below it is settled.
 RTOL, ATOL = 1e-5, 1e-12
-# Probability that noise alone fails the period test of a truly periodic
-# sequence: the threshold of the chi-square test and, shared over all the
-# residuals, of the largest one.
+# Probability that noise alone fails a test of a truly periodic sequence: the
+# threshold of each sum-of-squares test and, shared over all the returns, of
+# the largest one.
 FALSE_ALARM = 1e-6
 # Map points the 0-1 test and the determinism test need (Gottwald and
 # Melbourne advise about a thousand for a firm answer).
