@@ -151,7 +151,8 @@ def strobe_periods(t, x, omega, t0=0.0, t_transient=0.0, per_period=16, sigma=0.
         Standard deviation of the white noise on x.
     omega_stderr : float
         Standard error of omega (an estimated forcing frequency), rad/s:
-        the instants far from t0 carry its drift, which goes into ``error``.
+        the instants far from the record's middle, where the phase reference
+        is fitted, carry its drift, which goes into ``error``.
 
     Returns
     -------
@@ -171,7 +172,8 @@ def strobe_periods(t, x, omega, t0=0.0, t_transient=0.0, per_period=16, sigma=0.
     values, variance_factor, error = interpolate(t, x, times, sigma)
     if omega_stderr > 0:
         slope = np.interp(times, 0.5 * (t[1:] + t[:-1]), np.diff(x) / np.diff(t))
-        centre = 0.5 * (times[0, 0] + times[-1, -1])
+        # the phase reference is fitted over the record: the drift grows from its middle
+        centre = 0.5 * (t[0] + t[-1])
         error = error + np.abs(slope) * np.abs(times - centre) * 3.0 * omega_stderr / omega
     return times, values, sigma * np.sqrt(variance_factor), error
 
