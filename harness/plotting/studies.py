@@ -42,6 +42,7 @@ def sweep_heatmap(table, reading, x, y, varied, path):
     sweep): cells are the distinct values when there are at most 40 of each
     (a grid), else 20 equal bins per axis. A reading that takes one value
     everywhere is said in words, not drawn against a meaningless colour bar.
+    Returns the Figure (also written to ``path``).
     """
     data = {name: np.asarray(table.column(name).to_pylist(), dtype=float) for name in (x, y, reading)}
     keep = np.isfinite(data[reading])
@@ -70,6 +71,7 @@ def sweep_heatmap(table, reading, x, y, varied, path):
         axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
     ax.set(xlabel=_label(x), ylabel=_label(y), title=title)
     fig.savefig(path, dpi=100)
+    return fig
 
 
 def _cells(values):
