@@ -515,6 +515,9 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
     if trend < SETTLING_CORRELATION:
         return undetermined("still settling", "the map points keep approaching an orbit at the end of the record "
                                               f"(rank correlation of their distances with time {trend:.2f})")
+    if n < MIN_POINTS_CHAOS and hidden:
+        return result | {"reason": f"noise too large: {hidden[2:]}; and {n} periods are too few to test for "
+                                   f"chaos (the 0-1 test needs {MIN_POINTS_CHAOS})"}
     if n < MIN_POINTS_CHAOS:
         return undetermined("too few periods", f"not periodic (periods up to {longest} tried), and {n} periods "
                             "after the transient are too few to tell quasi-periodic from chaotic (the 0-1 test "

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from phaseplane.analysis.poincare import classify_map, distinct_points, poincare_map
+from phaseplane.analysis.poincare import (classify_map, distinct_points, period_test, poincare_map, read_map,
+                                         resolution, strobe_periods)
 
 OMEGA = 1.0
 T = 2 * np.pi / OMEGA
@@ -194,3 +195,59 @@ def strobe(omega=OMEGA, **kwargs):
 def test_errors(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+# --- the reading of state vectors: read_map and its tests ---------------------------------
+
+def test_two_clouds_closer_than_one_points_noise_are_resolved_by_the_sum():
+    # period-2 whose clouds are 0.8 sigma apart in each of 16 phases: no single return shows it
+    rng = np.random.default_rng(5)
+    sigma, m = 1.0, 200
+    orbit = np.where(np.arange(m) % 2, 0.4, -0.4)[:, None] * np.ones((1, 16))
+    points = orbit + rng.normal(0.0, sigma, (m, 16))
+    noise = np.full(points.shape, sigma)
+    assert period_test(points, noise, np.zeros(points.shape), 2)[0]
+    assert not period_test(points, noise, np.zeros(points.shape), 1)[0]
+    assert read_map(points, noise, amplitude=10.0)["classification"] == "period-2"
+
+
+def test_a_quasi_periodic_near_return_creeps_and_is_no_period():
+    # a circle turned by the golden angle returns within 0.2 rad after 13 turns, then creeps on
+    turn = 2 * np.pi * np.arange(300) * (np.sqrt(5) - 1) / 2
+    points = np.column_stack([np.cos(turn), np.sin(turn)])
+    noise = np.full(points.shape, 0.1)  # hides one return's 0.2 departure, not 20 of them
+    assert not period_test(points, noise, np.zeros(points.shape), 13)[0]
+    assert read_map(points, noise)["classification"] == "quasi-periodic"
+
+
+def test_a_transient_spiralling_at_half_a_turn_is_not_period_two():
+    # exact data settling by 0.5^n with alternating sign: every return two periods on is closer than
+    # one period on, but the two "clouds" are one point
+    n = np.arange(60)
+    points = (1.0 + 1e-3 * (-0.5) ** n)[:, None] * np.ones((1, 4))
+    assert read_map(points[:12])["classification"] != "period-2"
+    assert read_map(points[40:])["classification"] == "period-1"  # settled below RTOL
+
+
+def test_noise_too_large_for_a_periodic_reading():
+    rng = np.random.default_rng(6)
+    points = rng.normal(0.0, 1.0, (60, 8))  # a motion of amplitude 0.5 under noise of 1
+    reading = read_map(points, np.ones(points.shape), amplitude=0.5)
+    assert reading["classification"] == "undetermined" and reading["reason"].startswith("noise too large: ")
+    # the smallest departure the test would see, against a Monte Carlo of the sum-of-squares test
+    smallest = resolution(np.ones(points.shape), 1)
+    seen = [not period_test(rng.normal(0.0, 1.0, (60, 8)) + 2 * smallest * np.where(np.arange(60) % 2, 1, -1)[:, None]
+                            / 2, np.ones((60, 8)), np.zeros((60, 8)), 1)[0] for _ in range(20)]
+    assert all(seen)
+
+
+def test_strobe_periods_bound_their_interpolation_error_and_the_drift_of_an_estimated_omega():
+    t = np.arange(0.0, 40 * T, 0.0737)  # a step that does not divide the period
+    x = np.sin(OMEGA * t) + 0.3 * np.abs(np.sin(OMEGA * t))  # kinks twice a period
+    times, values, noise, error = strobe_periods(t, x, OMEGA, per_period=16)
+    exact = np.sin(OMEGA * times) + 0.3 * np.abs(np.sin(OMEGA * times))
+    assert times.shape == values.shape == (40, 16) and np.all(noise == 0)  # the last period ends after 39 T + 15 T/16
+    assert np.all(np.abs(values - exact) <= error + 1e-15)
+    # an omega known to 1e-6 rad/s: instants 20 periods from the middle may be 3 * 20 T * 1e-6 / omega off
+    drifted = strobe_periods(t, x, OMEGA, per_period=16, omega_stderr=1e-6)[3]
+    assert np.max(drifted - error) == pytest.approx(3 * 20 * T * 1e-6 * 1.3, rel=0.1)
