@@ -30,7 +30,7 @@ def register(subparsers):
         description="Fit simulations of the model (input = the record's moment, held over each step) to "
                     "the record's angle: equation-error guess, differential evolution on the record's "
                     "beginning, least squares on the whole record, profile over M_TS0. Prints the estimates "
-                    "with 95 %% confidence intervals, the correlations and warnings where the record does not "
+                    "with 95 % confidence intervals, the correlations and warnings where the record does not "
                     "determine a parameter.")
     add_record_options(parser, "processes for the simulations (default 1; more pay on long records only)")
     parser.add_argument("--fix", nargs="+", action="extend", default=[], metavar="NAME=VALUE",

@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
+from scipy.stats import norm
 
-from phaseplane.analysis.poincare import classify_map, distinct_points, poincare_map
+from phaseplane.analysis.poincare import (classify_map, distinct_points, period_test, poincare_map, read_map,
+                                         resolution, strobe_periods)
 
 OMEGA = 1.0
 T = 2 * np.pi / OMEGA
@@ -58,20 +60,32 @@ def test_subharmonic_maps(p):
     assert (result["classification"], result["period"], result["distinct"]) == (f"period-{p}", p, p)
 
 
-def test_period_beyond_max_period_is_not_periodic():
-    pm = np.column_stack([np.cos(2 * np.pi * np.arange(50) / 5), np.zeros(50)])
-    assert classify_map(pm, max_period=4)["classification"] == "not periodic"
+def test_period_beyond_max_period_is_undetermined_and_says_so():
+    turn = 2 * np.pi * np.arange(50) / 5
+    pm = np.column_stack([np.cos(turn), np.sin(turn)])  # 5 separate points
+    result = classify_map(pm, max_period=4)
+    assert (result["classification"], result["period"]) == ("undetermined", None)
+    assert result["reason"] == "period above max_period: periodic with period 5 > 4"
     assert classify_map(pm)["period"] == 5
 
 
 def test_quasi_periodic_map():
     # irrational frequency ratio: the map points never repeat, they fill a circle
+    t = grid(200, 64)
+    pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
+    np.testing.assert_allclose(np.hypot(pm[:, 0], pm[:, 1]), 1.0, atol=1e-3)
+    result = classify_map(pm)
+    assert result == result | {"classification": "quasi-periodic", "period": None, "spread": None, "reason": ""}
+    assert result["distinct"] == 201
+    assert result["chaos_01"] < 0.1 and result["determinism"] < 0.1
+
+
+def test_short_quasi_periodic_map_is_undetermined_for_want_of_periods():
     t = grid(60)
     pm = poincare_map(t, np.cos(np.sqrt(2) * OMEGA * t), np.sin(np.sqrt(2) * OMEGA * t), OMEGA)[0]
-    np.testing.assert_allclose(np.hypot(pm[:, 0], pm[:, 1]), 1.0, atol=1e-4)
     result = classify_map(pm)
-    assert result == result | {"classification": "not periodic", "period": None, "spread": None}
-    assert result["distinct"] == 61
+    assert (result["classification"], result["chaos_01"]) == ("undetermined", None)
+    assert result["reason"].startswith("too few periods: ") and "61 periods" in result["reason"]
 
 
 def noisy_record(sigma, periods, subharmonic=1, seed=11):
@@ -87,12 +101,16 @@ def test_noisy_period_one_map_is_a_cloud_of_the_noise_spread():
     t, M_w, alpha = noisy_record(sigma, 500)
     pm = poincare_map(t, M_w, alpha, OMEGA)[0]
     assert np.ptp(pm[:, 1]) > 4 * sigma  # a cloud, not a point
-    assert classify_map(pm)["classification"] == "not periodic"  # noise ignored: no period
+    # noise ignored: no period, and the cloud follows no rule
+    ignored = classify_map(pm)
+    assert ignored["classification"] == "undetermined" and "no deterministic rule" in ignored["reason"]
     result = classify_map(pm, noise_sigma=(0.0, sigma))
     assert (result["classification"], result["distinct"]) == ("period-1", 1)
     assert result["spread"][0] < 1e-12
     assert result["spread"][1] == pytest.approx(sigma, rel=0.2)
-    assert result["tolerance"][1] == pytest.approx(6 * np.sqrt(2) * sigma)
+    # the Gaussian extreme of the difference of two points, at a false alarm of 1e-6 over the 2 N values
+    z = norm.isf(1e-6 / (2 * pm.size))
+    assert result["tolerance"][1] == pytest.approx(z * np.sqrt(2) * sigma, rel=1e-5)  # + the rounding floor
 
 
 def test_spread_is_the_pooled_deviation_about_the_orbit():
@@ -162,7 +180,8 @@ def strobe(omega=OMEGA, **kwargs):
         (lambda: strobe(omega=-1.0), "omega must be positive"),
         (lambda: strobe(phases=(np.nan,)), "phases contains non-finite"),
         (lambda: strobe(t0=np.inf), "t0 must be a finite scalar"),
-        (lambda: distinct_points(np.zeros((4, 3)), 1.0), "shape \\(N, 2\\)"),
+        (lambda: distinct_points(np.zeros(4), 1.0), "shape \\(N, D\\)"),
+        (lambda: distinct_points(np.zeros((4, 3)), (1.0, 2.0)), "tol must be"),
         (lambda: distinct_points([[0.0, np.nan]], 1.0), "non-finite"),
         (lambda: distinct_points(np.zeros((4, 2)), -1.0), "tol must be"),
         (lambda: distinct_points(np.zeros((4, 2)), (1.0, 2.0, 3.0)), "tol must be"),
@@ -176,3 +195,59 @@ def strobe(omega=OMEGA, **kwargs):
 def test_errors(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+# --- the reading of state vectors: read_map and its tests ---------------------------------
+
+def test_two_clouds_closer_than_one_points_noise_are_resolved_by_the_sum():
+    # period-2 whose clouds are 0.8 sigma apart in each of 16 phases: no single return shows it
+    rng = np.random.default_rng(5)
+    sigma, m = 1.0, 200
+    orbit = np.where(np.arange(m) % 2, 0.4, -0.4)[:, None] * np.ones((1, 16))
+    points = orbit + rng.normal(0.0, sigma, (m, 16))
+    noise = np.full(points.shape, sigma)
+    assert period_test(points, noise, np.zeros(points.shape), 2)[0]
+    assert not period_test(points, noise, np.zeros(points.shape), 1)[0]
+    assert read_map(points, noise, amplitude=10.0)["classification"] == "period-2"
+
+
+def test_a_quasi_periodic_near_return_creeps_and_is_no_period():
+    # a circle turned by the golden angle returns within 0.2 rad after 13 turns, then creeps on
+    turn = 2 * np.pi * np.arange(300) * (np.sqrt(5) - 1) / 2
+    points = np.column_stack([np.cos(turn), np.sin(turn)])
+    noise = np.full(points.shape, 0.1)  # hides one return's 0.2 departure, not 20 of them
+    assert not period_test(points, noise, np.zeros(points.shape), 13)[0]
+    assert read_map(points, noise)["classification"] == "quasi-periodic"
+
+
+def test_a_transient_spiralling_at_half_a_turn_is_not_period_two():
+    # exact data settling by 0.5^n with alternating sign: every return two periods on is closer than
+    # one period on, but the two "clouds" are one point
+    n = np.arange(60)
+    points = (1.0 + 1e-3 * (-0.5) ** n)[:, None] * np.ones((1, 4))
+    assert read_map(points[:12])["classification"] != "period-2"
+    assert read_map(points[40:])["classification"] == "period-1"  # settled below RTOL
+
+
+def test_noise_too_large_for_a_periodic_reading():
+    rng = np.random.default_rng(6)
+    points = rng.normal(0.0, 1.0, (60, 8))  # a motion of amplitude 0.5 under noise of 1
+    reading = read_map(points, np.ones(points.shape), amplitude=0.5)
+    assert reading["classification"] == "undetermined" and reading["reason"].startswith("noise too large: ")
+    # the smallest departure the test would see, against a Monte Carlo of the sum-of-squares test
+    smallest = resolution(np.ones(points.shape), 1)
+    seen = [not period_test(rng.normal(0.0, 1.0, (60, 8)) + 2 * smallest * np.where(np.arange(60) % 2, 1, -1)[:, None]
+                            / 2, np.ones((60, 8)), np.zeros((60, 8)), 1)[0] for _ in range(20)]
+    assert all(seen)
+
+
+def test_strobe_periods_bound_their_interpolation_error_and_the_drift_of_an_estimated_omega():
+    t = np.arange(0.0, 40 * T, 0.0737)  # a step that does not divide the period
+    x = np.sin(OMEGA * t) + 0.3 * np.abs(np.sin(OMEGA * t))  # kinks twice a period
+    times, values, noise, error = strobe_periods(t, x, OMEGA, per_period=16)
+    exact = np.sin(OMEGA * times) + 0.3 * np.abs(np.sin(OMEGA * times))
+    assert times.shape == values.shape == (40, 16) and np.all(noise == 0)  # the last period ends after 39 T + 15 T/16
+    assert np.all(np.abs(values - exact) <= error + 1e-15)
+    # an omega known to 1e-6 rad/s: instants 20 periods from the middle may be 3 * 20 T * 1e-6 / omega off
+    drifted = strobe_periods(t, x, OMEGA, per_period=16, omega_stderr=1e-6)[3]
+    assert np.max(drifted - error) == pytest.approx(3 * 20 * T * 1e-6 * 1.3, rel=0.1)
