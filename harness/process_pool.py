@@ -234,6 +234,7 @@ def _work(connection, initializer, payload):
     """A worker's life: its state, then the tasks it is sent until None (or the pipe closes)."""
     # Ctrl-C is the caller's to handle: it stops the workers.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _one_blas_thread()
     with contextlib.ExitStack() as stack:
         try:
             state = _enter(stack, initializer, payload)
@@ -256,6 +257,24 @@ def _work(connection, initializer, payload):
                 connection.send(("done", result))
             except Exception as e:  # of the task, or a result that cannot be pickled
                 connection.send(("failed", (_portable(e), traceback.format_exc())))
+
+
+def _one_blas_thread():
+    """One BLAS/OpenMP thread in this worker, for the libraries loaded already and those loaded later.
+
+    The workers are as many as the cores: a BLAS call's own threads only
+    contend with the other workers. On two busy cores that made a
+    least-squares fit of the paper's runs (a 46600 x 21 Gram matrix) 200
+    times slower than on one thread (0.78 s against 3.5 ms of CPU). Dask's
+    workers do the same (``distributed.nanny.pre-spawn-environ``).
+    """
+    os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))  # read by OpenBLAS, OpenMP, MKL as they load
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)  # those already loaded (a forked worker inherits the caller's)
+
+
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _portable(error):
