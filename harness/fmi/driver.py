@@ -3,10 +3,12 @@
 One :class:`FmuRunner` reads the model description and extracts the FMU once,
 instantiates one ``fmpy.fmi2.FMU2Slave`` or ``fmpy.fmi3.FMU3Slave`` (by the
 modelDescription's fmiVersion) and reuses it for every run with
-``fmi2Reset``/``fmi3Reset``. The stepping loop calls ``fmi<n>DoStep`` and one
-``fmi<n>Get<Type>`` per output type with pre-built ctypes arguments, which
-costs a few microseconds per step where ``fmpy.simulate_fmu`` costs tens. The
-two FMUs give the same results to the last bit.
+``fmi2Reset``/``fmi3Reset``. The stepping loop calls the binary's
+``fmi<n>DoStep`` and one ``fmi<n>Get<Type>`` per output type itself, as ctypes
+functions of their standard prototypes with pre-built arguments, each output
+read straight into its row of the record: a few microseconds per step where
+``fmpy.simulate_fmu`` costs tens. The two FMUs give the same results to the
+last bit.
 
 Errors reported by the FMU are raised as :class:`FmuError`, whose message is
 the text the FMU logged. Ctrl-C while the FMU runs stops the run between two
@@ -43,6 +45,23 @@ DEFAULT_OUTPUTS = ("alpha", "alpha_dot")
 _TYPES = {"Real": (fmi2Real, float), "Integer": (fmi2Integer, int), "Boolean": (fmi2Boolean, bool),
           "Float64": (fmi3Float64, float), "Int32": (fmi3Int32, int)}
 _FMI3_BOOLEAN = (fmi3Boolean, bool)
+
+# The calls of a run's loop, as the standard declares them (fmi2FunctionTypes.h, fmi3FunctionTypes.h), all
+# returning the status: the driver calls them itself, not through fmpy's per-call wrappers (a Python call,
+# a table lookup and checks each time, 6% of a step that reads every output). A Get's values pointer is
+# declared void*: it is given the address of the sample's row in the record.
+_VR2, _VR3, _SIZE, _ANY = ctypes.POINTER(fmi2ValueReference), ctypes.POINTER(fmi3ValueReference), \
+    ctypes.c_size_t, ctypes.c_void_p
+_PROTOTYPES = {
+    "fmi2DoStep": (_ANY, fmi2Real, fmi2Real, fmi2Boolean),
+    "fmi2SetReal": (_ANY, _VR2, _SIZE, ctypes.POINTER(fmi2Real)),
+    **{f"fmi2Get{type_}": (_ANY, _VR2, _SIZE, _ANY) for type_ in ("Real", "Integer", "Boolean")},
+    "fmi3DoStep": (_ANY, fmi3Float64, fmi3Float64, fmi3Boolean, *[ctypes.POINTER(fmi3Boolean)] * 3,
+                   ctypes.POINTER(fmi3Float64)),
+    "fmi3SetFloat64": (_ANY, _VR3, _SIZE, ctypes.POINTER(fmi3Float64), _SIZE),
+    **{f"fmi3Get{type_}": (_ANY, _VR3, _SIZE, _ANY, _SIZE) for type_ in ("Float64", "Int32", "Boolean")},
+}
+_WARNING = 1  # fmi2Warning, fmi3Warning: the statuses above it are failures
 
 # fmpy's C logger proxy (fmpy.logging.addLoggerProxy) holds one logger per process, the one given
 # last, which gets the messages of every FMU instance. All runners therefore share one logger that lives
@@ -293,26 +312,32 @@ class FmuRunner:
     def _stepper(self):
         """``do_step(t, h)``: one fmi2DoStep or fmi3DoStep, its arguments built once (FMI 3.0: no
         intermediateUpdate callback, so the step goes through its events)."""
+        if self.fmi3:
+            flags = [fmi3Boolean() for _ in range(3)]
+            tail = (True, *map(ctypes.byref, flags), ctypes.byref(fmi3Float64()))
+        else:
+            tail = (fmi2True,)
         component = self.fmu.component
-        if not self.fmi3:
-            fmi2_do_step = self.fmu.fmi2DoStep
-            return lambda t, h: fmi2_do_step(component, t, h, fmi2True)
-        flags = [fmi3Boolean() for _ in range(3)]
-        reached = fmi3Float64()
-        tail = (*map(ctypes.byref, flags), ctypes.byref(reached))
-        fmi3_do_step = self.fmu.fmi3DoStep
-        return lambda t, h: fmi3_do_step(component, t, h, True, *tail)
+        c_do_step = _c_function(self.fmu, "fmi3DoStep" if self.fmi3 else "fmi2DoStep")
+
+        def do_step(t, h):
+            status = c_do_step(component, t, h, *tail)
+            if status > _WARNING:
+                _raise_status(c_do_step.function, status)
+        return do_step
 
     def _input_setter(self):
         fmi3 = self.fmi3
         value = ((fmi3Float64 if fmi3 else fmi2Real) * 1)()
         vrs = ((fmi3ValueReference if fmi3 else fmi2ValueReference) * 1)(self._variable("M_ext").valueReference)
         args = (self.fmu.component, vrs, 1, value, 1) if fmi3 else (self.fmu.component, vrs, 1, value)
-        set_real = self.fmu.fmi3SetFloat64 if fmi3 else self.fmu.fmi2SetReal
+        set_real = _c_function(self.fmu, "fmi3SetFloat64" if fmi3 else "fmi2SetReal")
 
         def set_input(x):
             value[0] = x
-            set_real(*args)
+            status = set_real(*args)
+            if status > _WARNING:
+                _raise_status(set_real.function, status)
         return set_input
 
     def _channels(self, outputs, n_samples):
@@ -383,24 +408,38 @@ def _check_elf(path):
 
 
 class _Channel:
-    """The outputs of one FMI type, read by one pre-built fmi2Get<Type> (fmi3Get<Type>) call per sample."""
+    """The outputs of one FMI type, read by one pre-built fmi2Get<Type> (fmi3Get<Type>) call per sample,
+    into the sample's row of a C-ordered array of the FMI type."""
 
     def __init__(self, fmu, type_, vrs, names, n_samples, fmi3=False):
         c_type, self._dtype = _FMI3_BOOLEAN if fmi3 and type_ == "Boolean" else _TYPES[type_]
-        buffer = (c_type * len(vrs))()
-        self._get = getattr(fmu, f"fmi{3 if fmi3 else 2}Get{type_}")
+        self._get = _c_function(fmu, f"fmi{3 if fmi3 else 2}Get{type_}")
+        self._samples = np.empty((n_samples, len(vrs)), dtype=np.dtype(c_type))
+        self._address, self._row = self._samples.ctypes.data, self._samples.strides[0]
         references = ((fmi3ValueReference if fmi3 else fmi2ValueReference) * len(vrs))(*vrs)
-        self._args = (fmu.component, references, len(vrs), buffer, *((len(vrs),) if fmi3 else ()))
-        self._buffer = np.ctypeslib.as_array(buffer)
+        self._head, self._tail = (fmu.component, references, len(vrs)), ((len(vrs),) if fmi3 else ())
         self._names = names
-        self._samples = np.empty((n_samples, len(vrs)), dtype=self._buffer.dtype)
 
     def read(self, i):
-        self._get(*self._args)
-        self._samples[i] = self._buffer
+        status = self._get(*self._head, self._address + i * self._row, *self._tail)
+        if status > _WARNING:
+            _raise_status(self._get.function, status)
 
     def columns(self):
         return {name: self._samples[:, j].astype(self._dtype) for j, name in enumerate(self._names)}
+
+
+def _c_function(fmu, name):
+    """The FMU binary's function ``name`` as a ctypes function of its standard prototype (:data:`_PROTOTYPES`),
+    returning the status; its ``function`` attribute names it."""
+    function = ctypes.CFUNCTYPE(ctypes.c_int, *_PROTOTYPES[name])((name, fmu.dll))
+    function.function = name
+    return function
+
+
+def _raise_status(function, status):
+    """FMICallException for a status above warning, as fmpy's wrappers raise it (FmuRunner adds the log)."""
+    raise FMICallException(function=function, status=status)
 
 
 def _step_count(t_start, t_stop, step_size):
