@@ -17,7 +17,8 @@ through the same calls. In one place:
   (anything with ``update(n)``), counts the finished tasks;
 - **Ctrl-C**: the workers ignore SIGINT (a terminal sends it to all of
   them); the caller gets KeyboardInterrupt at once, and leaving the pool
-  stops the workers, running tasks included, within a second;
+  stops the workers, running tasks included, within a second, holding a
+  second Ctrl-C until they are gone;
 - **errors**: an exception of a task is raised in the caller as itself, with
   the worker's traceback as a note, and stops the pool; a worker that dies
   (a crash of the code it runs) raises :class:`WorkerDied`, naming the task.
@@ -38,6 +39,8 @@ import signal
 import subprocess
 import sys
 import traceback
+
+from .interrupt import deferred_interrupt
 
 # Seconds a worker is given to leave by itself, then to die of SIGTERM, before SIGKILL.
 STOP_TIMEOUT = 0.5
@@ -88,9 +91,10 @@ class ProcessPool:
     def close(self, stop=True):
         """End the workers (``stop``: at once, running tasks included; else once idle) and the local state."""
         workers, self._workers = self._workers, []
-        for worker in workers:
-            worker.end(stop)
-        self._stack.close()
+        with deferred_interrupt():  # a second Ctrl-C would leave the rest running
+            for worker in workers:
+                worker.end(stop)
+            self._stack.close()
 
     # --- running tasks ---------------------------------------------------------
 

@@ -10,7 +10,9 @@ stderr with exit code 2, never a traceback; Ctrl-C in one line with exit code 13
 """
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
 
 # Modules providing subcommands, in the order --help lists them.
@@ -80,12 +82,16 @@ def main(argv=None):
     """Run ``phaseplane`` with ``argv`` (default: the process's arguments); return the exit code.
 
     Ctrl-C, wherever it comes (while the modules a command needs are still
-    being imported, too), gives one line and exit code 130.
+    being imported, too), gives one line and exit code 130; from then on
+    SIGINT is ignored (the process is leaving).
     """
     try:
         args = build_parser().parse_args(argv)
         return _run(args)
     except KeyboardInterrupt:
+        # The command is leaving: another Ctrl-C would only print a traceback from the exit's cleanup.
+        with contextlib.suppress(ValueError):  # (not the main thread: no signal handling to change)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("phaseplane: interrupted", file=sys.stderr)
         return 130
 

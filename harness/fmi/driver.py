@@ -12,7 +12,7 @@ last bit.
 
 Errors reported by the FMU are raised as :class:`FmuError`, whose message is
 the text the FMU logged. Ctrl-C while the FMU runs stops the run between two
-FMI calls, with KeyboardInterrupt (see :func:`deferred_interrupt`)::
+FMI calls, with KeyboardInterrupt (see :func:`phaseplane.interrupt.deferred_interrupt`)::
 
     with FmuRunner("dist/SteeringPendulum.fmu") as runner:
         result = runner.run({"alpha_0": 0.0}, t_stop=20.0, step_size=1e-3)
@@ -25,9 +25,7 @@ import itertools
 import math
 import os
 import shutil
-import signal
 import struct
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +36,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, f
                        fmi2ValueReference)
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32, fmi3ValueReference
 from fmpy.logging import addLoggerProxy
+
+from ..interrupt import deferred_interrupt
 
 DEFAULT_OUTPUTS = ("alpha", "alpha_dot")
 
@@ -350,39 +350,14 @@ class FmuRunner:
     @contextlib.contextmanager
     def _fmi_calls(self):
         """Collect the FMU's log; re-raise fmpy's FMICallException as FmuError with it; hold Ctrl-C
-        (:func:`deferred_interrupt`: the block may stop early when the list it gets is not empty)."""
+        (:func:`~phaseplane.interrupt.deferred_interrupt`: the block may stop early when the list it gets
+        is not empty)."""
         del self.log[:]
         with deferred_interrupt() as interrupted:
             try:
                 yield interrupted
             except FMICallException as e:
                 raise FmuError(e, [message for _, message in self.log]) from e
-
-
-@contextlib.contextmanager
-def deferred_interrupt():
-    """Inside the block Ctrl-C (SIGINT) is noted, not raised; KeyboardInterrupt follows when it ends.
-
-    The FMU's code may be Python running in this very interpreter: a
-    KeyboardInterrupt raised inside it would fail the FMI call (fmi2Error)
-    and leave the instance in error, a run then reported as failed. So the
-    signal is noted in the list the block gets, which a loop of FMI calls
-    checks between two calls (one fmi2DoStep takes well under a second), and
-    raised once the block is left. Only in the main thread and when SIGINT
-    has Python's default handler: elsewhere nothing changes.
-    """
-    noted = []
-    if threading.current_thread() is not threading.main_thread() \
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield noted
-        return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: noted.append(signum))
-    try:
-        yield noted
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if noted:
-        raise KeyboardInterrupt
 
 
 def _check_elf(path):
