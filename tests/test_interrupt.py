@@ -200,11 +200,12 @@ def test_ctrl_c_stops_the_sweep_command_and_records_no_run_as_failed(fmu_path, e
     assert 0 < len(rows) < 48 and not any(rows.values())  # none recorded as failed
 
 
-@pytest.mark.parametrize("presses", [1, 5])
+@pytest.mark.parametrize("presses", [1, 50])
 def test_ctrl_c_stops_the_paper_and_its_worker_processes(fmu_path, env, tmp_path, presses):
-    """Once, and pressed again and again while the command stops its workers: the same one line."""
+    """Once, and pressed again every 20 ms for a second while the command stops its workers and exits:
+    the same one line (before, an atexit callback's traceback came after it, one time in three)."""
     command = [sys.executable, "-m", "phaseplane", "paper", "--out", str(tmp_path), "--fmu", str(fmu_path)]
-    run = Interrupted(command, 1.0, env, workers=2, repeat=presses - 1)
+    run = Interrupted(command, 1.0, env, workers=2, repeat=presses - 1, every=0.02)
     assert len(run.workers) == 2
     assert run.code in SHELL_130 and run.err.endswith("phaseplane: interrupted\n"), run.err
     assert "Traceback" not in run.err and run.reaction < REACTION and run.exit < PROMPT
@@ -236,6 +237,6 @@ def test_ctrl_c_stops_the_other_simulating_commands_with_one_line(fmu_path, env,
 def test_ctrl_c_pressed_again_while_run_frees_the_fmu_gives_the_same_one_line(fmu_path, env, tmp_path):
     command = [sys.executable, "-m", "phaseplane", "run", "--t-stop", "2000", "--step", "1e-3", "--out",
                str(tmp_path), "--fmu", str(fmu_path)]
-    run = Interrupted(command, 2.0, env, repeat=10, every=0.01)
+    run = Interrupted(command, 2.0, env, repeat=50, every=0.02)
     assert run.code in SHELL_130 and run.err == "phaseplane: interrupted\n", (run.code, run.err)
     assert run.exit < PROMPT
