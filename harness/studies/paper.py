@@ -2,8 +2,9 @@
 
 :func:`run_paper` simulates the eight runs (free and forced per variant; the
 noisy record is the forced one plus measurement noise, since noise does not
-act on the model), on two processes with one FMU instance each, and writes to
-the output directory:
+act on the model) on two processes with one FMU instance each, reads them
+here meanwhile, draws the figures on two processes again, and writes to the
+output directory:
 
 - ``variant<N>_<experiment>.csv``: one record per run, fmpy's CSV format;
 - ``fig10_noise``, ``fig11_free``, ``fig12_forced``, ``fig13_forced_noise``
@@ -28,16 +29,16 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..analysis.experiment import forced_readings, free_readings
-from ..analysis.readings import map_summary
 from ..fmi.driver import FmuRunner
 from ..model.parameters import DEFAULTS, PARAMETERS
 from ..noise import sigma_from_power
 from ..process_pool import ProcessPool
 from ..records import write_record, write_records
 from ..simulation import FREE_ALPHA_START, add_measurement_noise, run_segments
-from ..plotting import phase_plane as plotting
 from .variants import VARIANTS, variant_label, variant_parameters
+
+# The analyses (scipy) and the figures (matplotlib) are imported where they are used: the workers, which
+# only simulate, start without them, and this process imports them while the workers simulate.
 
 EXPERIMENTS = ("free", "forced", "forced_noise")
 # Table 1 parameters the figures state, in the paper's order.
@@ -107,36 +108,56 @@ class PaperConfig:
 
 
 def _run_forced(runner, variant, config, out):
-    parameters = variant_parameters(variant, free=False)
-    record = run_segments(runner, parameters, config.forced_segments())
-    sigma = sigma_from_power(config.noise_power, config.noise_sample_time)
-    noisy = add_measurement_noise(record, sigma, seed=variant)
-    experiments = {"forced": (record, None), "forced_noise": (noisy, sigma)}
-    write_records({out / f"variant{variant}_{experiment}.csv": rec for experiment, (rec, _) in experiments.items()})
-    return {experiment: (rec, {"csv": f"variant{variant}_{experiment}.csv",
-                               **forced_readings(rec, parameters, parameters["omega"], config.t_transient, noise)})
-            for experiment, (rec, noise) in experiments.items()}
+    record = run_segments(runner, variant_parameters(variant, free=False), config.forced_segments())
+    noisy = add_measurement_noise(record, sigma_from_power(config.noise_power, config.noise_sample_time), seed=variant)
+    records = {"forced": record, "forced_noise": noisy}
+    write_records({out / _csv(variant, experiment): rec for experiment, rec in records.items()})
+    return records
 
 
 def _run_free(runner, variant, config, out):
-    parameters = variant_parameters(variant, free=True)
-    record = run_segments(runner, parameters, [(config.free_t_stop, config.free_step)])
-    csv = f"variant{variant}_free.csv"
-    write_record(out / csv, record)
-    return {"free": (record, {"csv": csv, **free_readings(record, parameters)})}
+    record = run_segments(runner, variant_parameters(variant, free=True), [(config.free_t_stop, config.free_step)])
+    write_record(out / _csv(variant, "free"), record)
+    return {"free": record}
+
+
+def _csv(variant, experiment):
+    return f"variant{variant}_{experiment}.csv"
 
 
 def _simulate(runner, task):
-    """Pool task: the runs of ``(kind, variant, config, out)`` on the worker's FMU instance, and the seconds taken."""
+    """Pool task: the records of ``(kind, variant, config, out)`` on the worker's FMU instance, written to their
+    CSV files, and the seconds taken."""
     kind, variant, config, out = task
     started = time.perf_counter()
-    runs = (_run_forced if kind == "forced" else _run_free)(runner, variant, config, Path(out))
-    return runs, time.perf_counter() - started
+    records = (_run_forced if kind == "forced" else _run_free)(runner, variant, config, Path(out))
+    return records, time.perf_counter() - started
 
 
-def _draw(_runner, figure):
+def _read(variant, records, config):
+    """``{experiment: (record, its summary entry)}`` of one task's records: their readings."""
+    from threadpoolctl import threadpool_limits
+
+    from ..analysis.experiment import forced_readings, free_readings
+
+    entries = {}
+    # One BLAS thread: the workers have the cores (process_pool._one_blas_thread says why).
+    with threadpool_limits(limits=1, user_api="blas"):
+        for experiment, record in records.items():
+            parameters = variant_parameters(variant, free=experiment == "free")
+            noise = sigma_from_power(config.noise_power, config.noise_sample_time) \
+                if experiment == "forced_noise" else None
+            readings = free_readings(record, parameters) if experiment == "free" else \
+                forced_readings(record, parameters, parameters["omega"], config.t_transient, noise)
+            entries[experiment] = (record, {"csv": _csv(variant, experiment), **readings})
+    return entries
+
+
+def _draw(_state, figure):
     """Pool task: draw and save ``(name, draw, rows, title, footer, out)``; its name."""
     name, draw, rows, title, footer, out = figure
+    from ..plotting import phase_plane as plotting
+
     plotting.save(draw(rows, title, footer), Path(out) / name)
     return name
 
@@ -168,16 +189,18 @@ def run_paper(out_dir, fmu, config=PaperConfig(), workers=2, log=sys.stderr):
     tasks = [(kind, v, config, str(out)) for kind in ("forced", "free") for v in VARIANTS]  # the long runs first
     results = {}
     with ProcessPool(workers, FmuRunner, str(fmu)) as pool:
-        for done, ((kind, variant, _, _), (runs, seconds)) in enumerate(pool.as_completed(_simulate, tasks), 1):
-            results.update({(variant, experiment): run for experiment, run in runs.items()})
-            print(f"phaseplane paper: [{done}/{len(tasks)}] variant {variant} {kind}: "
-                  f"simulated and analysed in {seconds:.1f} s", file=log)
-        summary = {"config": asdict(config), "noise_sample_time": config.noise_sample_time,
-                   "runs": [{"variant": v, "experiment": e, **results[v, e][1]} for v in VARIANTS for e in EXPERIMENTS]}
-        (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-        (out / "report.md").write_text(report(summary))
-        # drawing costs about as much as simulating: the same processes share it
-        drawings = [(name, *figure, str(out)) for name, figure in figures(results, config).items()]
+        for done, ((kind, variant, _, _), (records, seconds)) in enumerate(pool.as_completed(_simulate, tasks), 1):
+            print(f"phaseplane paper: [{done}/{len(tasks)}] variant {variant} {kind}: simulated in {seconds:.1f} s",
+                  file=log)
+            results.update({(variant, experiment): run for experiment, run in _read(variant, records, config).items()})
+    summary = {"config": asdict(config), "noise_sample_time": config.noise_sample_time,
+               "runs": [{"variant": v, "experiment": e, **results[v, e][1]} for v in VARIANTS for e in EXPERIMENTS]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "report.md").write_text(report(summary))
+    # Drawing costs half as much as simulating: as many processes share it, forked now that this one has
+    # matplotlib (and the rows) to give them.
+    drawings = [(name, *figure, str(out)) for name, figure in figures(results, config).items()]
+    with ProcessPool(workers) as pool:
         for _, name in pool.as_completed(_draw, drawings):
             print(f"phaseplane paper: wrote {name}.png and .svg", file=log)
     return summary
@@ -190,6 +213,8 @@ def _footer(extra):
 
 def figures(results, config):
     """The four paper figures from the runs' records: by file stem, (figure function, rows, title, footer)."""
+    from ..plotting import phase_plane as plotting
+
     sigma = sigma_from_power(config.noise_power, config.noise_sample_time)
     noise = f"np={config.noise_power:g} rad2/Hz at Ts={config.noise_sample_time * 1e3:.4f} ms, sigma={sigma:.3g} rad"
     forced_span = f"Forced M_w=Ampl sin(Omega t) from rest; time history and Lissajous figure for " \
@@ -216,6 +241,8 @@ def figures(results, config):
 
 
 def _forced_row(results, variant, experiment, config):
+    from ..plotting import phase_plane as plotting
+
     clean = results[variant, "forced"][0] if experiment == "forced_noise" else None
     return plotting.forced_row(variant_label(variant), *results[variant, experiment],
                                variant_parameters(variant, free=False), config.plot_window, clean)
@@ -231,6 +258,8 @@ def _noise_row(results, variant, config, noise):
 
 def report(summary):
     """report.md: the readings of the summary as Markdown tables."""
+    from ..analysis.readings import map_summary
+
     lines = ["# The paper's experiment set (Zardecki and Debowski 2017, Figs. 10-13)", "",
              f"Table 1 parameters, exact solver. Free vibration from alpha(0) = {FREE_ALPHA_START:g} rad, "
              f"M_w = 0. Forced from rest, M_w = Ampl sin(Omega t); readings over "
