@@ -1,4 +1,4 @@
-"""Memory under load: 10^6 steps in one run, 1000 instances in one process.
+"""Memory under load: 10^6 steps in one run, 1000 instances in one process; valgrind over the driver's loop.
 
 Each load runs in a child process (rss_worker.py): the resident set size is
 the FMU's alone, and a crash fails the test instead of killing pytest. The
@@ -7,9 +7,12 @@ numbers are printed (pytest -s shows them) for the record.
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 WORKER = Path(__file__).with_name("rss_worker.py")
 MB = 1e6
@@ -42,3 +45,26 @@ def test_a_thousand_instances_are_created_and_freed(fmu_path):
     # bridge imports its module once (0.5 kB each measured). The bound catches
     # a leaked instance (a slave with its variables and model: tens of kB).
     assert per_instance < 8e3
+
+
+DRIVER_RUN = """
+import math, sys
+from phaseplane.fmi.driver import FmuRunner
+with FmuRunner(sys.argv[1]) as runner:
+    outputs = ("alpha", "alpha_dot", "stuck", "E_input")  # two Get calls a step, each into its rows
+    runner.run({"alpha_start": 0.05}, 0.1, 1e-3, M_ext=lambda t: 0.1 * math.sin(t), outputs=outputs)
+    print(runner.run({}, 0.1, 1e-3, outputs=outputs)["alpha"][-1])
+"""
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_finds_no_memory_error_in_the_driver_s_loop(fmu_path, host_env):
+    """The driver calls fmi2DoStep, fmi2SetReal and fmi2Get<Type> itself, each Get writing into the record's
+    rows by address: a wrong address or size is an invalid write valgrind reports."""
+    suppressions = Path(__file__).parents[1] / "hosts" / "valgrind.supp"
+    done = subprocess.run(["valgrind", f"--suppressions={suppressions}", "--error-exitcode=99",
+                           "--errors-for-leak-kinds=none", sys.executable, "-c", DRIVER_RUN, str(fmu_path)],
+                          env=host_env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
+    assert float(done.stdout) == 0.0  # Table 1, forced from rest: held by static friction until t = 0.2 s
