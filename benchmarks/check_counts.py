@@ -22,8 +22,10 @@ import numpy as np
 from phaseplane import _validate
 from phaseplane.analysis.readings import analyze
 
+# The checks, not their building blocks (the message ``require`` and the predicate ``is_int``).
 CHECKS = [name for name, value in vars(_validate).items()
-          if inspect.isfunction(value) and value.__module__ == _validate.__name__ and not name.startswith("_")]
+          if inspect.isfunction(value) and value.__module__ == _validate.__name__ and not name.startswith("_")
+          and name not in ("require", "is_int")]
 
 
 def oscillator_record(n=20_000, dt=0.01, omega=1.0, sigma=1e-4, seed=0):

@@ -22,6 +22,12 @@ with the same defaults, returning data instead of writing files):
 - :func:`regress`: the FMU against reference results;
 - :func:`build_fmu`, :func:`default_fmu`: the FMU itself.
 
+Errors (:mod:`.errors`, beyond the ``ValueError`` of bad input):
+:class:`ParameterError`, :class:`StepError`, :class:`FmuError`,
+:class:`FmuFileError`, :class:`WorkerDied`, :class:`StoreInUse`,
+:class:`UsageError`. The defaults the functions and the commands share are
+in :mod:`.defaults`.
+
 Sub-packages by role: :mod:`.model` (the physics, standard library only, the
 code the FMU carries), :mod:`.fmi` (build, driver), :mod:`.analysis` (arrays
 in, numbers out), :mod:`.studies`, :mod:`.identification`, :mod:`.plotting`,
@@ -50,6 +56,8 @@ _API = {
     "write_record": "records",
     "build_fmu": "fmi.build",
     "default_fmu": "fmi.default_fmu",
+    **{name: "errors" for name in ("ParameterError", "StepError", "FmuError", "FmuFileError", "WorkerDied",
+                                   "StoreInUse", "UsageError")},
 }
 # The names under which the defining modules spell them.
 _DEFINED_AS = {"build_fmu": "build"}

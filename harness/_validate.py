@@ -1,10 +1,18 @@
-"""Input checks shared by the harness analyses.
+"""The package's input checks: one function per kind of value, one way of saying what is wrong.
 
-Every check raises ``ValueError`` with a message naming the offending argument, so
-that a bad measured record fails loudly instead of producing a silent NaN.
+A public function checks what its caller gave, once, with these; the private
+helpers it calls take the checked values. A refused scalar reads
+``"<name> = <value> is not allowed: it must be <what is allowed>"`` (the
+model's own refusals read the same); a refused array names its problem
+(shape, length, non-finite samples). Every check raises ``ValueError``.
+
+The scalar checks use the standard library only, so that the settings the
+command line shows can be checked without importing numpy; the array checks
+import it when first called.
 """
 
-import numpy as np
+import math
+import numbers
 
 # Rounding slack, in forcing periods, when times are counted in periods: a record
 # of exactly n periods (up to rounding of t) then counts n whole periods and keeps
@@ -12,8 +20,74 @@ import numpy as np
 PERIOD_SLACK = 1e-9
 
 
+def require(ok, name, allowed, value):
+    """ValueError ``"<name> = <value> is not allowed: it must be <allowed>"`` unless ``ok``."""
+    if not ok:
+        raise ValueError(f"{name} = {value!r} is not allowed: it must be {allowed}")
+
+
+def is_int(value):
+    """Whether ``value`` is an integer proper (an int or numpy integer; not a bool, not an integral float)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def number(value, name):
+    """Return ``value``, requiring a real number (int or float; not a bool, not a string such as "100").
+
+    Its range (NaN, sign) is left to the caller's own check: the model's
+    parameters, for one, say which values each allows.
+    """
+    value = _scalar(value)
+    require(_is_real(value), name, "a number", value)
+    return value
+
+
+def finite(value, name):
+    """Return ``value`` as a finite float."""
+    value = _scalar(value)
+    ok = _is_real(value) and math.isfinite(value)
+    require(ok, name, "a finite number", float(value) if _is_real(value) else value)
+    return float(value)
+
+
+def positive(value, name):
+    """Return ``value`` as a float, requiring it finite and > 0."""
+    value = _scalar(value)
+    ok = _is_real(value) and math.isfinite(value) and value > 0
+    require(ok, name, "a finite number > 0", float(value) if _is_real(value) else value)
+    return float(value)
+
+
+def nonnegative(value, name):
+    """Return ``value`` as a float, requiring it finite and >= 0."""
+    value = _scalar(value)
+    ok = _is_real(value) and math.isfinite(value) and value >= 0
+    require(ok, name, "a finite number >= 0", float(value) if _is_real(value) else value)
+    return float(value)
+
+
+def count(value, name, minimum=1):
+    """Return ``value`` as an int >= ``minimum`` (bools, integral floats and strings refused)."""
+    value = _scalar(value)
+    require(is_int(value) and value >= minimum, name, f"an integer >= {minimum}", value)
+    return int(value)
+
+
+def _is_real(value):
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _scalar(value):
+    """A numpy scalar or 0-d array as the Python number it holds; anything else unchanged."""
+    if getattr(value, "ndim", None) == 0 and hasattr(value, "item"):
+        return value.item()
+    return value
+
+
 def signal(x, name, min_samples=1):
     """Return `x` as a finite 1-D float array with at least `min_samples` samples."""
+    import numpy as np
+
     a = np.asarray(x, dtype=float)
     if a.ndim != 1:
         raise ValueError(f"{name} must be 1-D, got shape {a.shape}")
@@ -29,6 +103,8 @@ def record(t, min_samples=3, **signals):
 
     Returns ``[t, *signals]`` as float arrays, signals in keyword order.
     """
+    import numpy as np
+
     out = same_length(min_samples, t=t, **signals)
     if np.any(np.diff(out[0]) <= 0):
         raise ValueError("t must be strictly increasing")
@@ -42,49 +118,20 @@ def same_length(min_samples=1, **signals):
     for name, x in zip(names[1:], out[1:]):
         if x.size != out[0].size:
             raise ValueError(f"{name} has {x.size} samples but {names[0]} has {out[0].size}")
-    signal(out[0], names[0], min_samples)
+    if out[0].size < min_samples:
+        raise ValueError(f"{names[0]} needs at least {min_samples} samples, got {out[0].size}")
     return out
 
 
-def points(p, name="points", min_points=1):
-    """Return `p` as a finite float array of shape (N, 2), N >= `min_points`."""
+def points(p, name="points", min_points=1, dims=2):
+    """Return `p` as a finite float array of shape (N, dims), N >= `min_points` (dims None: any D >= 1)."""
+    import numpy as np
+
     a = np.asarray(p, dtype=float)
-    if a.ndim != 2 or a.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (N, 2), got {a.shape}")
+    if a.ndim != 2 or a.shape[1] < 1 or (dims is not None and a.shape[1] != dims):
+        raise ValueError(f"{name} must have shape (N, {'D' if dims is None else dims}), got {a.shape}")
     if a.shape[0] < min_points:
         raise ValueError(f"{name} needs at least {min_points} points, got {a.shape[0]}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains non-finite values (NaN or inf)")
     return a
-
-
-def positive(value, name):
-    """Return `value` as a float, requiring it finite and > 0."""
-    v = finite(value, name)
-    if v <= 0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
-    return v
-
-
-def nonnegative(value, name):
-    """Return `value` as a float, requiring it finite and >= 0."""
-    v = finite(value, name)
-    if v < 0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return v
-
-
-def finite(value, name):
-    """Return `value` as a finite float scalar."""
-    v = np.asarray(value, dtype=float)
-    if v.ndim != 0 or not np.isfinite(v):
-        raise ValueError(f"{name} must be a finite scalar, got {value!r}")
-    return float(v)
-
-
-def count(value, name, minimum=1):
-    """Return `value` as an int >= `minimum` (bools and non-integral numbers rejected)."""
-    if isinstance(value, bool) or int(value) != value or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-

@@ -9,6 +9,7 @@ to the record and does not act on the model.
 
 import tomllib
 
+from ._validate import number
 from .model.parameters import INPUTS, PARAMETERS
 
 PAPER_NAMES = {v.paper_name: name for name, v in PARAMETERS.items() if v.paper_name}
@@ -22,7 +23,9 @@ def resolve(values):
     ------
     ValueError
         For an unknown name (the message lists the allowed ones), a value
-        that is not a number, or a name given twice (once per naming).
+        that is not a number (a string such as "100" is refused: the command
+        line's :func:`parse_assignments` reads its numbers), or a name given
+        twice (once per naming).
     """
     fmu, noise = {}, {}
     for name, value in values.items():
@@ -30,7 +33,7 @@ def resolve(values):
         key = name if name in NOISE_NAMES else _fmu_name(name)
         if key in target:
             raise ValueError(f"parameter {key} is given twice (as {name} and by its other name)")
-        target[key] = _number(name, value)
+        target[key] = number(value, name)
     if "np" in noise and "sigma" in noise:
         raise ValueError("give the noise either as power np or as standard deviation sigma, not both")
     return fmu, noise
@@ -45,23 +48,20 @@ def _fmu_name(name):
                      f"Table 1 names {', '.join(PAPER_NAMES)}, noise {', '.join(NOISE_NAMES)}")
 
 
-def _number(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        try:
-            return float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"parameter {name} must be a number, got {value!r}") from None
-    return value
-
-
 def parse_assignments(items):
-    """``["K=100", "Luz=0.01"]`` -> ``{"K": "100", "Luz": "0.01"}`` (values checked by :func:`resolve`)."""
+    """``["K=100", "Luz=0.01"]`` -> ``{"K": 100.0, "Luz": 0.01}``: the command line's numbers read (names
+    checked by :func:`resolve`)."""
     values = {}
     for item in items:
         name, sep, value = item.partition("=")
+        name = name.strip()
         if not sep or not name:
             raise ValueError(f"expected NAME=VALUE, got {item!r}")
-        values[name.strip()] = value.strip()
+        try:
+            values[name] = float(value)
+        except ValueError:
+            raise ValueError(f"{name} = {value.strip()!r} is not allowed: it must be a number "
+                             f"(NAME=VALUE, e.g. K=100)") from None
     return values
 
 

@@ -39,12 +39,10 @@ import subprocess
 import sys
 import traceback
 
+from .errors import WorkerDied
+
 # Seconds a worker is given to leave by itself, then to die of SIGTERM, before SIGKILL.
 STOP_TIMEOUT = 0.5
-
-
-class WorkerDied(ChildProcessError):
-    """A worker process died (its exit code or signal in the message) while running a task."""
 
 
 class ProcessPool:

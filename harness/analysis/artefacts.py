@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import maximum_filter, median_filter, minimum_filter
 
-from .noise_model import estimate_noise
+from .. import _validate
+from .noise_model import _estimate_noise
 from .sampling import gap_steps
 
 # Outliers: half-width (samples) of the running median that stands for the motion (bursts up to it are found).
@@ -145,14 +146,14 @@ def find_outliers(t, x):
     -------
     numpy.ndarray of bool, shape (N,)
     """
-    return _outliers(np.asarray(t, dtype=float), np.asarray(x, dtype=float))[0]
+    return _outliers(*_validate.record(t, min_samples=5, x=x))[0]
 
 
 def _outliers(t, x):
     """(outlier mask, the noise of the samples left) of :func:`find_outliers`."""
     width = 2 * OUTLIER_HALF_WIDTH + 1
     if x.size < 2 * width:
-        return np.zeros(x.size, dtype=bool), estimate_noise(t, x)
+        return np.zeros(x.size, dtype=bool), _estimate_noise(t, x)
     low, centre, high = np.percentile(x, [1.0, 50.0, 99.0])
     baseline = median_filter(median_filter(x, size=width, mode="nearest"), size=width, mode="nearest")
     course = maximum_filter(baseline, size=width, mode="nearest") - minimum_filter(baseline, size=width,
@@ -164,8 +165,8 @@ def _outliers(t, x):
     rough_scale = max(float(np.percentile(departure, 25)) / DEPARTURE_QUARTILE, resolution)
     outlier = gross | (departure > ROUGH_SIGMAS * rough_scale + OUTLIER_COURSE * course)
     if np.count_nonzero(~outlier) < 5:
-        return outlier, estimate_noise(t, x)
-    noise = estimate_noise(t[~outlier], x[~outlier])
+        return outlier, _estimate_noise(t, x)
+    noise = _estimate_noise(t[~outlier], x[~outlier])
     scale = max(noise.sigma, resolution)
     return outlier | (departure > OUTLIER_SIGMAS * scale + 2.0 * noise.bound + OUTLIER_COURSE * course), noise
 

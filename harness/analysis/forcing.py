@@ -16,13 +16,15 @@ import scipy.fft
 
 from .. import _validate
 from .harmonics import fourier_design
-from .noise_model import estimate_noise
+from .noise_model import _estimate_noise
 from .sampling import gap_steps
 
 # Harmonics of omega fitted with the fundamental: an input clipped by the
 # generator's freeplay (luz_gen) or distorted by the drive is periodic, not
 # sinusoidal, and its overtones would otherwise count as noise.
 N_HARMONICS = 10
+# Gauss-Newton iterations of the frequency fit at most (a few suffice).
+MAX_ITERATIONS = 30
 # Zero padding of the FFT: the coarse peak lies within 1/8 of a Rayleigh
 # bin 2 pi / span, well inside the fit's basin of convergence.
 PADDING = 4
@@ -115,7 +117,7 @@ def _check_repeats(t, M, period, noise):
                          f"{rms:.3g} RMS, {rms / np.std(M):.0%} of its spread (give omega)")
 
 
-def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30, noise=None):
+def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=MAX_ITERATIONS, noise=None):
     """Angular frequency of a periodic input: FFT peak refined by a periodic least-squares fit.
 
     Fits M(t) ~ m + sum_k a_k sin(k omega tau) + b_k cos(k omega tau),
@@ -151,6 +153,11 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30, noise=No
     """
     t, M = _validate.record(t, M=M)
     n_harmonics = _validate.count(n_harmonics, "n_harmonics")
+    return _forcing_frequency(t, M, n_harmonics, _validate.count(max_iterations, "max_iterations"), noise)
+
+
+def _forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=MAX_ITERATIONS, noise=None):
+    """:func:`forcing_frequency` of checked values."""
     if np.ptp(M) <= 8 * np.finfo(float).eps * np.max(np.abs(M)) or np.ptp(M) == 0:
         raise ValueError("the input moment is constant: it carries no forcing frequency (give omega)")
     nyquist = np.pi / np.median(np.diff(t))
@@ -176,7 +183,7 @@ def forcing_frequency(t, M, n_harmonics=N_HARMONICS, max_iterations=30, noise=No
     if explained < MIN_EXPLAINED:
         raise ValueError(f"the input moment is not periodic: a periodic fit explains {100 * explained:.0f} % "
                          "of its variance (give omega)")
-    _check_repeats(t, M, 2.0 * np.pi / omega, estimate_noise(t, M) if noise is None else noise)
+    _check_repeats(t, M, 2.0 * np.pi / omega, _estimate_noise(t, M) if noise is None else noise)
     a, b = coef[1], coef[n + 1]  # a sin + b cos = A sin(omega tau + theta)
     theta = np.arctan2(b, a)
     return Forcing(

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate
-from .lissajous import steady_window
+from .lissajous import _clock, _steady_window
 from .sampling import gap_steps
 
 
@@ -97,9 +97,13 @@ def harmonics(t, x, omega, n=10, t_transient=0.0):
         samples in the window to resolve n harmonics.
     """
     t, x = _validate.record(t, x=x)
-    n = _validate.count(n, "n")
-    omega = _validate.positive(omega, "omega")
-    mask = steady_window(t, t_transient, omega)
+    t_transient, omega = _clock(t_transient, omega)
+    return _harmonics(t, x, omega, _validate.count(n, "n"), t_transient)
+
+
+def _harmonics(t, x, omega, n, t_transient):
+    """:func:`harmonics` of checked values."""
+    mask = _steady_window(t, t_transient, omega)
     t, x = t[mask], x[mask]
     design = fourier_design(t, omega, n)
     weights = _trapezoid_weights(t)
@@ -178,6 +182,11 @@ def thd(amplitudes, fundamental=1):
     fundamental = _validate.count(fundamental, "fundamental")
     if fundamental > a.size:
         raise ValueError(f"fundamental = {fundamental} but only {a.size} amplitudes are given")
+    return _thd(a, fundamental)
+
+
+def _thd(a, fundamental):
+    """:func:`thd` of checked values."""
     a_f = a[fundamental - 1]
     if a_f <= 0:
         raise ValueError(f"THD needs a positive fundamental amplitude, got a_{fundamental} = {a_f!r}")

@@ -64,8 +64,16 @@ def steady_window(t, t_transient, omega):
         fits between `t_transient` and the end of the record.
     """
     t = _validate.record(t)[0]
-    omega = _validate.positive(omega, "omega")
-    t_transient = _validate.finite(t_transient, "t_transient")
+    return _steady_window(t, *_clock(t_transient, omega))
+
+
+def _clock(t_transient, omega):
+    """(t_transient, omega) checked: s finite, rad/s > 0."""
+    return _validate.finite(t_transient, "t_transient"), _validate.positive(omega, "omega")
+
+
+def _steady_window(t, t_transient, omega):
+    """:func:`steady_window` of checked values."""
     start, _ = _whole_periods(t, t_transient, omega)
     return t >= start - _validate.PERIOD_SLACK * 2.0 * np.pi / omega
 
@@ -97,7 +105,7 @@ def lissajous(t, M_w, alpha, omega, t_transient=0.0):
         On invalid input (see :func:`steady_window`), or arrays of unequal length.
     """
     t, M_w, alpha = _validate.record(t, M_w=M_w, alpha=alpha)
-    mask = steady_window(t, t_transient, omega)
+    mask = _steady_window(t, *_clock(t_transient, omega))
     return M_w[mask], alpha[mask]
 
 
@@ -129,7 +137,11 @@ def loop_area(M_w, alpha):
     ValueError
         If the arrays differ in length, have fewer than 3 samples or are not finite.
     """
-    M_w, alpha = _validate.same_length(3, M_w=M_w, alpha=alpha)
+    return _loop_area(*_validate.same_length(3, M_w=M_w, alpha=alpha))
+
+
+def _loop_area(M_w, alpha):
+    """:func:`loop_area` of checked arrays."""
     m = np.append(M_w, M_w[0])
     a = np.append(alpha, alpha[0])
     return float(np.sum(0.5 * (m[1:] + m[:-1]) * np.diff(a)))
@@ -164,12 +176,17 @@ def loop_area_per_cycle(t, M_w, alpha, omega, t_transient=0.0):
         As :func:`lissajous`, or if no whole period of the window is free of gaps.
     """
     t, M_w, alpha = _validate.record(t, M_w=M_w, alpha=alpha)
-    omega = _validate.positive(omega, "omega")
-    mask = steady_window(t, t_transient, omega)
-    start, n = _whole_periods(t, float(t_transient), omega)
+    t_transient, omega = _clock(t_transient, omega)
+    return _loop_area_per_cycle(t, M_w, alpha, omega, t_transient)
+
+
+def _loop_area_per_cycle(t, M_w, alpha, omega, t_transient):
+    """:func:`loop_area_per_cycle` of checked values."""
+    mask = _steady_window(t, t_transient, omega)
+    start, n = _whole_periods(t, t_transient, omega)
     gap = gap_steps(t)
     if not np.any(gap[mask[1:] & mask[:-1]]):
-        return loop_area(M_w[mask], alpha[mask]) / n
+        return _loop_area(M_w[mask], alpha[mask]) / n
     # the work up to each sample, and up to each bound of the whole periods
     work = np.concatenate([[0.0], np.cumsum(0.5 * (M_w[1:] + M_w[:-1]) * np.diff(alpha))])
     bounds = start + 2.0 * np.pi / omega * np.arange(n + 1)
@@ -282,6 +299,9 @@ def ellipse_area(A, B, lag):
     float
         Signed area [J].
     """
-    A = _validate.finite(A, "A")
-    B = _validate.finite(B, "B")
-    return float(np.pi * A * B * np.sin(_validate.finite(lag, "lag")))
+    return _ellipse_area(_validate.finite(A, "A"), _validate.finite(B, "B"), _validate.finite(lag, "lag"))
+
+
+def _ellipse_area(A, B, lag):
+    """:func:`ellipse_area` of checked values."""
+    return float(np.pi * A * B * np.sin(lag))

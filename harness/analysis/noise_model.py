@@ -213,7 +213,11 @@ def estimate_noise(t, x):
     -------
     NoiseModel
     """
-    t, x = _validate.record(t, min_samples=5, x=x)
+    return _estimate_noise(*_validate.record(t, min_samples=5, x=x))
+
+
+def _estimate_noise(t, x):
+    """:func:`estimate_noise` of a checked record of at least 5 samples."""
     dt = float(np.median(np.diff(t)))
     if np.ptp(x) == 0:
         return NoiseModel("none", 0.0, sample_time=dt)

@@ -29,9 +29,10 @@ from scipy.special import ndtri
 from scipy.stats import chi2, spearmanr
 
 from .. import _validate
+from ..defaults import MAX_PERIOD
 from .chaos import determinism, zero_one_test
 from .artefacts import spans_gap
-from .sampling import interpolate
+from .sampling import _interpolate
 
 # Tolerance of exact data, relative to a column's largest |value| and
 # absolute: a return closer than this is the same point. Far above the exact
@@ -105,16 +106,20 @@ def poincare_map(t, x, y, omega, t_transient=0.0, phases=(0.0,), t0=0.0):
         On invalid input, or if no period has all its instants in the record.
     """
     t, x, y = _validate.record(t, x=x, y=y)
+    omega, t0, t_transient = _strobe_clock(omega, t0, t_transient)
+    phases = _validate.signal(np.atleast_1d(phases), "phases", 1)
     times = _instants(t, omega, t0, t_transient, phases)
     return np.stack([np.interp(times, t, x), np.interp(times, t, y)], axis=-1)
 
 
+def _strobe_clock(omega, t0, t_transient):
+    """(omega, t0, t_transient) checked: rad/s > 0, s finite, s finite."""
+    return (_validate.positive(omega, "omega"), _validate.finite(t0, "t0"),
+            _validate.finite(t_transient, "t_transient"))
+
+
 def _instants(t, omega, t0, t_transient, phases):
     """Instants t0 + (2 pi n + phase)/omega, shape (phases, periods), of the periods wholly inside the record."""
-    omega = _validate.positive(omega, "omega")
-    t_transient = _validate.finite(t_transient, "t_transient")
-    t0 = _validate.finite(t0, "t0")
-    phases = _validate.signal(np.atleast_1d(phases), "phases", 1)
     start = max(t_transient, t[0])
     # counted from the period nearest the record's start, so that a clock far
     # from zero loses no digits
@@ -176,13 +181,20 @@ def strobe_periods(t, x, omega, t0=0.0, t_transient=0.0, per_period=16, noise=No
         of omega).
     """
     t, x = _validate.record(t, x=x)
+    omega, t0, t_transient = _strobe_clock(omega, t0, t_transient)
     per_period = _validate.count(per_period, "per_period")
+    omega_stderr = _validate.nonnegative(omega_stderr, "omega_stderr")
+    return _strobe_periods(t, x, omega, t0, t_transient, per_period, noise, omega_stderr, gaps)
+
+
+def _strobe_periods(t, x, omega, t0, t_transient, per_period, noise, omega_stderr, gaps):
+    """:func:`strobe_periods` of checked values."""
     times = _instants(t, omega, t0, t_transient, np.arange(per_period) * 2 * np.pi / per_period).T
     if gaps:
         times = times[~spans_gap(gaps, times[:, 0], times[:, -1] + 2 * np.pi / omega / per_period)]
         if not times.size:
             raise ValueError("no whole forcing period of the record is free of gaps")
-    values, deviation, error = interpolate(t, x, times, noise)
+    values, deviation, error = _interpolate(t, x, times, noise)
     if omega_stderr > 0:
         slope = np.interp(times, 0.5 * (t[1:] + t[:-1]), np.diff(x) / np.diff(t))
         # the phase reference is fitted over the record: the drift grows from its middle
@@ -199,8 +211,8 @@ def period_numbers(times, omega):
 def _per_axis(value, name, dims=2):
     """Array of shape (dims,) from a scalar or a sequence of dims, each finite and >= 0."""
     v = np.asarray(value, dtype=float)
-    if v.shape not in ((), (dims,)) or not np.all(np.isfinite(v) & (v >= 0)):
-        raise ValueError(f"{name} must be a scalar or {dims} values, finite and >= 0, got {value!r}")
+    _validate.require(v.shape in ((), (dims,)) and np.all(np.isfinite(v) & (v >= 0)), name,
+                      f"a number or {dims} numbers, finite and >= 0", value)
     return np.broadcast_to(v, (dims,))
 
 
@@ -231,8 +243,12 @@ def distinct_points(points, tol):
     counts : ndarray of int, shape (C,)
         Number of points in each cluster.
     """
-    p = _points(points)
-    tol = _per_axis(tol, "tol", p.shape[1])
+    p = _validate.points(points, dims=None)
+    return _distinct_points(p, _per_axis(tol, "tol", p.shape[1]))
+
+
+def _distinct_points(p, tol):
+    """:func:`distinct_points` of checked values."""
     labels = np.arange(len(p))
     for i in range(len(p)):
         linked = np.unique(labels[np.all(np.abs(p - p[i]) <= tol, axis=1)])
@@ -244,18 +260,6 @@ def distinct_points(points, tol):
     counts = np.bincount(cluster)
     centres = np.column_stack([np.bincount(cluster, weights=p[:, j]) for j in range(p.shape[1])])
     return centres / counts[:, None], counts
-
-
-def _points(points, min_points=1):
-    """Map points as a finite (N, D) float array."""
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] < 1:
-        raise ValueError(f"points must have shape (N, D), got {p.shape}")
-    if p.shape[0] < min_points:
-        raise ValueError(f"points needs at least {min_points} points, got {p.shape[0]}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("points contains non-finite values (NaN or inf)")
-    return p
 
 
 def cloud_tolerance(points, noise=0.0, error=0.0, rtol=RTOL, atol=ATOL):
@@ -277,9 +281,22 @@ def cloud_tolerance(points, noise=0.0, error=0.0, rtol=RTOL, atol=ATOL):
     -------
     ndarray, shape (D,)
     """
-    p = _points(points)
-    noise = np.broadcast_to(np.asarray(noise, dtype=float), p.shape)
-    error = np.broadcast_to(np.asarray(error, dtype=float), p.shape)
+    p = _validate.points(points, dims=None)
+    return _cloud_tolerance(p, *_bounds(noise, error, p.shape), _validate.nonnegative(rtol, "rtol"),
+                            _per_axis(atol, "atol", p.shape[1]))
+
+
+def _bounds(noise, error, shape):
+    """Noise standard deviations and error bounds broadcast to ``shape``, checked finite and >= 0."""
+    noise = np.broadcast_to(np.asarray(noise, dtype=float), shape)
+    error = np.broadcast_to(np.asarray(error, dtype=float), shape)
+    if not (np.all(np.isfinite(noise)) and np.all(noise >= 0) and np.all(np.isfinite(error)) and np.all(error >= 0)):
+        raise ValueError("noise and error must be finite and >= 0")
+    return noise, error
+
+
+def _cloud_tolerance(p, noise, error, rtol, atol):
+    """:func:`cloud_tolerance` of checked arrays of one shape."""
     z = ndtri(1.0 - FALSE_ALARM / (2.0 * p.size))
     return (z * np.sqrt(2.0) * np.max(noise, axis=0) + 2.0 * np.max(error, axis=0)
             + np.maximum(rtol * np.max(np.abs(p), axis=0), atol))
@@ -487,7 +504,7 @@ def resolution(noise, period, index=None, noise_error=0.0, error=None):
     return float(sigma * np.sqrt(2.0 * max(threshold / mean - 1.0, 0.0))) + hidden
 
 
-def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, amplitude=None, index=None,
+def read_map(points, noise=0.0, error=0.0, max_period=MAX_PERIOD, rtol=RTOL, atol=ATOL, amplitude=None, index=None,
              noise_error=0.0):
     """What a stroboscopic sequence says: period-N, quasi-periodic, chaotic or undetermined (why).
 
@@ -534,29 +551,30 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
         points; else None); ``determinism`` (nearest-neighbour prediction
         error over that of random neighbours, when run; else None).
     """
-    p = _points(points)
-    noise = np.broadcast_to(np.asarray(noise, dtype=float), p.shape)
-    error = np.broadcast_to(np.asarray(error, dtype=float), p.shape)
+    p = _validate.points(points, dims=None)
+    noise, error = _bounds(noise, error, p.shape)
     max_period = _validate.count(max_period, "max_period")
     rtol = _validate.nonnegative(rtol, "rtol")
     atol = _per_axis(atol, "atol", p.shape[1])
-    if not (np.all(np.isfinite(noise)) and np.all(noise >= 0) and np.all(np.isfinite(error)) and np.all(error >= 0)):
-        raise ValueError("noise and error must be finite and >= 0")
+    amplitude = None if amplitude is None else _validate.nonnegative(amplitude, "amplitude")
+    index = None if index is None else np.asarray(index)
+    return _read_map(p, noise, error, max_period, rtol, atol, amplitude, index,
+                     _validate.nonnegative(noise_error, "noise_error"))
+
+
+def _read_map(p, noise, error, max_period, rtol, atol, amplitude, index, noise_error):
+    """:func:`read_map` of checked arrays: a periodic reading if one holds, else what the aperiodic tests say."""
+    tolerance = _cloud_tolerance(p, noise, error, rtol, atol)
+    result = {"classification": "undetermined", "period": None, "reason": "",
+              "distinct": len(_distinct_points(p, tolerance)[1]), "spread": None, "chaos_01": None,
+              "determinism": None}
     n = len(p)
-    result = {"classification": "undetermined", "period": None, "reason": "", "distinct": None,
-              "spread": None, "chaos_01": None, "determinism": None}
-    tolerance = cloud_tolerance(p, noise, error, rtol, atol)
-    result["distinct"] = len(distinct_points(p, tolerance)[1])
-
-    def undetermined(why, detail):
-        return result | {"reason": f"{why}: {detail}{hidden}"}
-
-    hidden = ""
     if n < 2:
-        return undetermined("too few periods", f"{n} forcing period after the transient, a period needs 2")
+        return _undetermined(result, "too few periods", f"{n} forcing period after the transient, a period needs 2")
     # beyond max_period only to say so (up to LONGEST_PERIOD_FACTOR times it)
     longest = min(n // 2, LONGEST_PERIOD_FACTOR * max_period)
     period = find_period(p, noise, error, longest, rtol, atol, index, noise_error)
+    hidden = ""
     if period is not None:
         smallest = 0.0 if amplitude is None else resolution(noise, period, index, noise_error, error)
         # beyond max_period only N separate clouds tell a long period from a
@@ -564,42 +582,56 @@ def read_map(points, noise=0.0, error=0.0, max_period=16, rtol=RTOL, atol=ATOL, 
         separate = period <= max_period or result["distinct"] == period
         if smallest <= RESOLUTION * (amplitude or 0.0) and separate:
             if period > max_period:
-                return undetermined("period above max_period", f"periodic with period {period} > {max_period}")
+                return _undetermined(result, "period above max_period",
+                                     f"periodic with period {period} > {max_period}")
             return result | {"classification": f"period-{period}", "period": period, "distinct": period,
                              "spread": period_test(p, noise, error, period, rtol, atol, index, noise_error)[1]}
         # a return within a noise this large proves little: read on as if not periodic
         if separate:
             share = f" ({100 * smallest / amplitude:.0f} % of the amplitude)" if amplitude else ""
-            hidden = (f"; consistent with period-{period}, but the noise (and the record's resolution) hides any "
+            hidden = (f"consistent with period-{period}, but the noise (and the record's resolution) hides any "
                       f"departure between periods below {smallest:.3g}{share}")
+    return _aperiodic_reading(result, p, noise, error, tolerance, longest, hidden)
+
+
+def _undetermined(result, why, detail, hidden=""):
+    """``result`` undetermined, its reason "<why>: <detail>[; <hidden>]"."""
+    return result | {"reason": f"{why}: {detail}" + (f"; {hidden}" if hidden else "")}
+
+
+def _aperiodic_reading(result, p, noise, error, tolerance, longest, hidden):
+    """The reading of a sequence no period was read in: still settling, noise too large (``hidden``: a
+    period the noise hides), too few periods, or what the determinism and 0-1 tests say."""
     trend = settling(p, tolerance)
     if trend < SETTLING_CORRELATION:
-        return undetermined("still settling", "the map points keep approaching an orbit at the end of the record "
-                                              f"(rank correlation of their distances with time {trend:.2f})")
+        return _undetermined(result, "still settling", "the map points keep approaching an orbit at the end of the "
+                             f"record (rank correlation of their distances with time {trend:.2f})", hidden)
     if hidden:  # every return within what the record resolves: no evidence of chaos or of a quasi-period either
-        return result | {"reason": f"noise too large: {hidden[2:]}"}
+        return result | {"reason": f"noise too large: {hidden}"}
+    n = len(p)
     if n < MIN_POINTS_CHAOS:
-        return undetermined("too few periods", f"not periodic (periods up to {longest} tried), and {n} periods "
-                            "after the transient are too few to tell quasi-periodic from chaotic (the 0-1 test "
-                            f"needs {MIN_POINTS_CHAOS})")
+        return _undetermined(result, "too few periods", f"not periodic (periods up to {longest} tried), and {n} "
+                             "periods after the transient are too few to tell quasi-periodic from chaotic (the 0-1 "
+                             f"test needs {MIN_POINTS_CHAOS})")
     scores, noise_var, signal_to_noise = _components(p, noise, error)
     if signal_to_noise[0] <= SIGNAL_TO_NOISE:
-        return undetermined("noise too large", "not periodic, and the map's spread is within the noise (and the "
-                                               "record's resolution)")
+        return _undetermined(result, "noise too large", "not periodic, and the map's spread is within the noise (and "
+                             "the record's resolution)")
     rho = determinism(scores)
     K = zero_one_test(scores[:, 0], noise_variance=noise_var[0])
     result |= {"chaos_01": K, "determinism": rho}
     if rho > DETERMINISM_MAX:
-        return undetermined("noise too large", f"not periodic, and no deterministic rule shows above the noise "
-                            f"(prediction error ratio {rho:.2f} > {DETERMINISM_MAX}; or the forcing is not periodic)")
+        return _undetermined(result, "noise too large", f"not periodic, and no deterministic rule shows above the "
+                             f"noise (prediction error ratio {rho:.2f} > {DETERMINISM_MAX}; or the forcing is not "
+                             "periodic)")
     if K >= CHAOTIC_MIN:
         return result | {"classification": "chaotic"}
     if K <= REGULAR_MAX:
         return result | {"classification": "quasi-periodic"}
-    return undetermined("0-1 test inconclusive", f"not periodic and deterministic, but K = {K:.2f}")
+    return _undetermined(result, "0-1 test inconclusive", f"not periodic and deterministic, but K = {K:.2f}")
 
 
-def classify_map(points, noise_sigma=None, max_period=16, rtol=RTOL, atol=ATOL):
+def classify_map(points, noise_sigma=None, max_period=MAX_PERIOD, rtol=RTOL, atol=ATOL):
     """:func:`read_map` of map points whose every coordinate carries noise of ``noise_sigma`` per axis.
 
     Parameters
@@ -626,6 +658,6 @@ def classify_map(points, noise_sigma=None, max_period=16, rtol=RTOL, atol=ATOL):
     max_period = _validate.count(max_period, "max_period")
     rtol = _validate.nonnegative(rtol, "rtol")
     atol = _per_axis(atol, "atol")
-    noise = np.broadcast_to(sigma, p.shape)
-    reading = read_map(p, noise, 0.0, max_period, rtol, atol)
-    return reading | {"tolerance": cloud_tolerance(p, noise, 0.0, rtol, atol)}
+    noise, error = np.broadcast_to(sigma, p.shape), np.zeros(p.shape)
+    reading = _read_map(p, noise, error, max_period, rtol, atol, None, None, 0.0)
+    return reading | {"tolerance": _cloud_tolerance(p, noise, error, rtol, atol)}

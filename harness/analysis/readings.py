@@ -18,14 +18,15 @@ import math
 import numpy as np
 
 from .. import _validate
+from ..defaults import MAX_PERIOD, N_HARMONICS
 from .artefacts import prepare_record
-from .forcing import forcing_frequency
-from .harmonics import harmonics, thd
-from .lissajous import ellipse_area, loop_area_per_cycle
+from .forcing import _forcing_frequency
+from .harmonics import _harmonics, _thd
+from .lissajous import _ellipse_area, _loop_area_per_cycle
 from .noise_model import NoiseModel
-from .poincare import ATOL, RTOL, period_numbers, read_map, strobe_periods
-from .sampling import derivative, interpolate
-from .transient import settled_from
+from .poincare import ATOL, RTOL, _read_map, _strobe_periods, period_numbers
+from .sampling import _derivative, _interpolate
+from .transient import _settled_from
 
 # Phases per forcing period of the map's state vectors (fewer when the record
 # has fewer than two samples per phase, or its noise is correlated: then the
@@ -45,14 +46,13 @@ def _wrap(angle):
 def _forcing(t, M_w, omega, noise):
     """(omega used, its standard error, warnings): the given omega checked against the input's, or the input's."""
     try:
-        estimate = forcing_frequency(t, M_w, noise=noise)
+        estimate = _forcing_frequency(t, M_w, noise=noise)
     except ValueError as e:
         if omega is None:
             raise ValueError(f"omega not given and not found in the input: {e}") from None
-        return _validate.positive(omega, "omega"), 0.0, []
+        return omega, 0.0, []
     if omega is None:
         return estimate.omega, estimate.omega_stderr, []
-    omega = _validate.positive(omega, "omega")
     allowed = max(OMEGA_WARNING_SIGMAS * estimate.omega_stderr, 1e-9 * omega)
     if abs(omega - estimate.omega) <= allowed:
         return omega, 0.0, []
@@ -60,8 +60,8 @@ def _forcing(t, M_w, omega, noise):
                         f"{estimate.omega:.9g} +- {estimate.omega_stderr:.2g} rad/s"]
 
 
-def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_harmonics=10, max_period=16,
-            alpha_dot=None):
+def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_harmonics=N_HARMONICS,
+            max_period=MAX_PERIOD, alpha_dot=None):
     """Phase-plane readings of a periodically forced record.
 
     The record is first checked and prepared (:func:`phaseplane.analysis.artefacts.prepare_record`):
@@ -130,58 +130,72 @@ def analyze(t, M_w, alpha, omega=None, t_transient=None, noise_sigma=None, n_har
     """
     n_harmonics = _validate.count(n_harmonics, "n_harmonics")
     max_period = _validate.count(max_period, "max_period")
+    omega = None if omega is None else _validate.positive(omega, "omega")
+    t_transient = None if t_transient is None else _validate.finite(t_transient, "t_transient")
+    noise_sigma = None if noise_sigma is None else _validate.nonnegative(noise_sigma, "noise_sigma")
     columns = {"M_w": M_w, "alpha": alpha} | ({} if alpha_dot is None else {"alpha_dot": alpha_dot})
     record = prepare_record(t, columns, may_be_constant=tuple(columns))
     t, M_w, alpha = record.t, record.columns["M_w"], record.columns["alpha"]
     noise = record.noise["alpha"] if noise_sigma is None else _declared_noise(noise_sigma, t)
     omega, omega_stderr, warnings = _forcing(t, M_w, omega, record.noise["M_w"])
-    t0 = harmonics(t, M_w, omega, n=1, t_transient=t[0]).phase_lag[0] / omega
+    t0 = _harmonics(t, M_w, omega, 1, t[0]).phase_lag[0] / omega
     still = np.ptp(alpha) <= noise.quantum  # within one step of the encoder, or constant
     if still and t_transient is None:  # nothing settles: no transient
         t_transient = t[0]
     strobe = _strobe(t, alpha, omega, t0, t_transient, noise, omega_stderr, record.gaps, max_period)
-    times, values, t_transient = strobe["times"], strobe["values"], strobe["t_transient"]
-    if still:
-        reading = _NO_MOTION | {"reason": f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over "
-                                          "the whole record (stuck)", "distinct": 1}
+    reading = _map_reading(t, alpha, omega, noise, strobe, max_period, still)
+    if alpha_dot is None:
+        velocity = _derivative(t, alpha, strobe["times"][:, 0], noise, 1.0 / omega)[0]
     else:
-        reading = read_map(values, strobe["noise"], strobe["error"], max_period, atol=strobe["floor"],
-                           amplitude=_amplitude(t, alpha, omega, times), index=strobe["index"],
-                           noise_error=noise.variance_error)
-    N = reading["period"] or 1
-    forcing = harmonics(t, M_w, omega, n=1, t_transient=t_transient)
-    response = harmonics(t, alpha, omega / N, n=N * n_harmonics, t_transient=t_transient)
+        velocity = _interpolate(t, record.columns["alpha_dot"], strobe["times"][:, 0], None)[0]
+    return {
+        "omega": float(omega),
+        "omega_stderr": float(omega_stderr),
+        "t_transient": strobe["t_transient"],
+        "noise": noise.as_dict(),
+        "noise_sigma": float(noise.sigma),
+        "gaps": [gap.as_dict() for gap in record.gaps],
+        "left_out": {name: times.tolist() for name, times in record.left_out.items()},
+        "warnings": list(record.warnings) + warnings,
+        **_cycle_readings(t, M_w, alpha, omega, strobe["t_transient"], reading["period"] or 1, n_harmonics, still),
+        "poincare": {"points": np.column_stack([strobe["values"][:, 0], velocity]).tolist(), "t0": float(t0),
+                     "classification": reading["classification"], "reason": reading["reason"],
+                     "period": reading["period"], "distinct": reading["distinct"],
+                     "determinism": reading["determinism"]},
+        "chaos_01": reading["chaos_01"],
+    }
+
+
+def _map_reading(t, alpha, omega, noise, strobe, max_period, still):
+    """:func:`phaseplane.analysis.poincare.read_map` of the steady periods' state vectors; for a wheel that
+    does not move, undetermined with that reason."""
+    if still:
+        return _NO_MOTION | {"reason": f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over the "
+                                       "whole record (stuck)", "distinct": 1}
+    values = strobe["values"]
+    return _read_map(values, strobe["noise"], strobe["error"], max_period, RTOL,
+                     np.full(values.shape[1], strobe["floor"]), _amplitude(t, alpha, omega, strobe["times"]),
+                     strobe["index"], noise.variance_error)
+
+
+def _cycle_readings(t, M_w, alpha, omega, t_transient, N, n_harmonics, still):
+    """The readings over the steady cycles of a period-N response: loop area, harmonics, THD, mean."""
+    forcing = _harmonics(t, M_w, omega, 1, t_transient)
+    response = _harmonics(t, alpha, omega / N, N * n_harmonics, t_transient)
     # Phases relative to the forcing's first harmonic, so that a measured
     # record with an unknown time origin reads the same as a simulation.
     order = np.arange(1, N * n_harmonics + 1)
     lags = [None if still else _wrap(p - k / N * forcing.phase_lag[0]) for k, p in zip(order, response.phase_lag)]
     amplitudes = np.zeros(order.size) if still else response.amplitude
     B1, lag1 = float(amplitudes[N - 1]), lags[N - 1]
-    if alpha_dot is None:
-        velocity = derivative(t, alpha, times[:, 0], noise, scale_time=1.0 / omega)[0]
-    else:
-        velocity = interpolate(t, record.columns["alpha_dot"], times[:, 0])[0]
     return {
-        "omega": float(omega),
-        "omega_stderr": float(omega_stderr),
-        "t_transient": t_transient,
-        "noise": noise.as_dict(),
-        "noise_sigma": float(noise.sigma),
-        "gaps": [gap.as_dict() for gap in record.gaps],
-        "left_out": {name: times_.tolist() for name, times_ in record.left_out.items()},
-        "warnings": list(record.warnings) + warnings,
-        "loop_area": float(loop_area_per_cycle(t, M_w, alpha, omega / N, t_transient) / N),
-        "loop_area_first_harmonic": 0.0 if still else ellipse_area(forcing.amplitude[0], B1, lag1),
+        "loop_area": float(_loop_area_per_cycle(t, M_w, alpha, omega / N, t_transient) / N),
+        "loop_area_first_harmonic": 0.0 if still else _ellipse_area(forcing.amplitude[0], B1, lag1),
         "first_harmonic": {"amplitude": B1, "phase": lag1},
         "harmonics": {"frequency": [float(k * omega / N) for k in order],
                       "amplitude": [float(a) for a in amplitudes], "phase": lags},
-        "thd": None if still else float(thd(amplitudes, fundamental=N)),
+        "thd": None if still else float(_thd(amplitudes, N)),
         "mean": float(response.mean),
-        "poincare": {"points": np.column_stack([values[:, 0], velocity]).tolist(), "t0": float(t0),
-                     "classification": reading["classification"], "reason": reading["reason"],
-                     "period": reading["period"], "distinct": reading["distinct"],
-                     "determinism": reading["determinism"]},
-        "chaos_01": reading["chaos_01"],
     }
 
 
@@ -191,7 +205,6 @@ _NO_MOTION = {"classification": "undetermined", "period": None, "chaos_01": None
 
 def _declared_noise(sigma, t):
     """The noise model of a given standard deviation: white, or none for 0 (an exact record)."""
-    sigma = _validate.nonnegative(sigma, "noise_sigma")
     return NoiseModel("white" if sigma > 0 else "none", sigma, sample_time=float(np.median(np.diff(t))))
 
 
@@ -226,13 +239,12 @@ def _strobe(t, alpha, omega, t0, t_transient, noise, omega_stderr, gaps, max_per
     # exact data are judged on the motion's scale (all phases share the unit: a phase where
     # alpha passes near 0 gets the same floor)
     floor = max(RTOL * float(np.max(np.abs(alpha))), ATOL)
-    start = t[0] if t_transient is None else _validate.finite(t_transient, "t_transient")
-    times, values, deviation, error = strobe_periods(t, alpha, omega, t0, start, per_period, noise, omega_stderr,
-                                                     gaps)
+    start = t[0] if t_transient is None else t_transient
+    times, values, deviation, error = _strobe_periods(t, alpha, omega, t0, start, per_period, noise, omega_stderr,
+                                                      gaps)
     index = period_numbers(times, omega)
     if t_transient is None:
-        first = settled_from(values, deviation, error, max_period, atol=floor, index=index,
-                             noise_error=noise.variance_error)
+        first = _settled_from(values, deviation, error, max_period, RTOL, floor, index, noise.variance_error)
         times, values, deviation, error, index = (a[first:] for a in (times, values, deviation, error, index))
         t_transient = float(times[0, 0]) if first else float(t[0])
     return {"times": times, "values": values, "noise": deviation, "error": error, "index": index,

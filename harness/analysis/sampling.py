@@ -101,7 +101,11 @@ def interpolate(t, x, times, noise=None):
         Bound of each value's deterministic error, unit of x.
     """
     t, x = _validate.record(t, x=x)
-    times = np.asarray(times, dtype=float)
+    return _interpolate(t, x, np.asarray(times, dtype=float), noise)
+
+
+def _interpolate(t, x, times, noise):
+    """:func:`interpolate` of checked values."""
     i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
     dt = t[i + 1] - t[i]
     w = np.clip((times - t[i]) / dt, 0.0, 1.0)
@@ -197,9 +201,13 @@ def derivative(t, x, times, noise=None, scale_time=None):
         Standard deviation of the slope's noise (of the fit's weights on the noise).
     """
     t, x = _validate.record(t, x=x)
-    times = np.atleast_1d(np.asarray(times, dtype=float))
-    dt = float(np.median(np.diff(t)))
     tau = (t[-1] - t[0]) / 10.0 if scale_time is None else _validate.positive(scale_time, "scale_time")
+    return _derivative(t, x, np.atleast_1d(np.asarray(times, dtype=float)), noise, tau)
+
+
+def _derivative(t, x, times, noise, tau):
+    """:func:`derivative` of checked values, ``tau`` the scale time (s)."""
+    dt = float(np.median(np.diff(t)))
     size = 0.5 * np.ptp(x) or 1.0
     window = smoothing_window(noise, dt, tau, size, derivative=1, degree=2, max_samples=tau / dt)
     h = min(max(0.5 * (window - 1) * dt, 1.01 * dt), 0.5 * tau)

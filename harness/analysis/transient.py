@@ -18,7 +18,9 @@ import numpy as np
 from scipy.stats import f as f_dist
 
 from .. import _validate
-from .poincare import ATOL, FALSE_ALARM, RTOL, SETTLING_CORRELATION, cloud_tolerance, find_period, settling
+from ..defaults import MAX_PERIOD
+from .poincare import (ATOL, FALSE_ALARM, RTOL, SETTLING_CORRELATION, _bounds, _cloud_tolerance, find_period,
+                       settling)
 
 
 # Significance at which the earlier half of a long cut must depart more than
@@ -44,7 +46,7 @@ def _near_the_end(p, noise, error, rtol, atol):
     half's own points lie from each other (and than the noise's tolerance)."""
     n = len(p)
     reference = slice(n // 2, n)
-    scale = cloud_tolerance(p, noise, error, rtol, atol)
+    scale = _cloud_tolerance(p, noise, error, rtol, atol)
     nearest = np.full(n, np.inf)
     for j, point in enumerate(p[reference]):  # one reference point at a time: memory O(M D)
         distance = np.max(np.abs(p - point) / scale, axis=1)
@@ -91,7 +93,7 @@ def _departs(p, noise, error, floor, first, start, period, index):
     return bool(late == 0 or f_dist.sf(early / late, q[:half].size, q[half:].size) < DECAY_SIGNIFICANCE)
 
 
-def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL, index=None, noise_error=0.0):
+def settled_from(points, noise, error, max_period=MAX_PERIOD, rtol=RTOL, atol=ATOL, index=None, noise_error=0.0):
     """Index of the first period of the settled part of a stroboscopic sequence.
 
     First, a period belongs to the transient when it lies farther from every
@@ -134,9 +136,15 @@ def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL, inde
         n0 in [0, M): rows n0.. are settled; 0 when the whole record is
         (or when it is too short to tell: M < 4).
     """
-    p = np.asarray(points, dtype=float)
+    p = _validate.points(points, dims=None)
+    noise, error = _bounds(noise, error, p.shape)
     max_period = _validate.count(max_period, "max_period")
     index = np.arange(len(p)) if index is None else np.asarray(index)
+    return _settled_from(p, noise, error, max_period, rtol, atol, index, noise_error)
+
+
+def _settled_from(p, noise, error, max_period, rtol, atol, index, noise_error):
+    """:func:`settled_from` of checked values."""
     n = len(p)
     if n < 4:
         return 0
@@ -149,7 +157,7 @@ def settled_from(points, noise, error, max_period=16, rtol=RTOL, atol=ATOL, inde
     end = next((start for start in ends if period_from(start) is not None), None)
     if end is None:
         # a sequence still drifting at its end has no settled part to find: the reading says so
-        drifting = settling(p[n // 2 :], cloud_tolerance(p, noise, error, rtol, atol)) < SETTLING_CORRELATION
+        drifting = settling(p[n // 2 :], _cloud_tolerance(p, noise, error, rtol, atol)) < SETTLING_CORRELATION
         return 0 if drifting else first
     start = _first(lambda k: period_from(k) is not None, first, end)
     period = period_from(start)

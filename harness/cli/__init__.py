@@ -13,12 +13,10 @@ import argparse
 import importlib
 import sys
 
+from ..errors import UsageError
+
 # Modules providing subcommands, in the order --help lists them.
 COMMAND_MODULES = ("experiments", "regress", "studies", "shimmy", "identify", "diagnose", "build")
-
-
-class UsageError(ValueError):
-    """A mistake in what the user asked for; reported in one line, exit code 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -92,7 +90,7 @@ def main(argv=None):
 
 def _run(args):
     """``args.func(args)``; its errors as one line on stderr and exit code 2."""
-    from ..fmi.driver import FmuError
+    from ..errors import FmuError
 
     try:
         return args.func(args)

@@ -12,13 +12,9 @@ import sys
 import time
 from pathlib import Path
 
-from . import UsageError, add_fmu_option
-
-# run: samples per forcing period (a whole fraction: the stroboscopic instants fall on samples), periods
-# run (10 for a transient, 100 read: what the 0-1 test needs), and periods shown in its figure.
-STEPS_PER_PERIOD = 256
-RUN_PERIODS = 110
-SHOWN_PERIODS = 5
+from . import add_fmu_option
+from ..defaults import MAX_PERIOD, RUN_PERIODS, RUN_SHOWN_PERIODS, RUN_STEPS_PER_PERIOD
+from ..errors import UsageError
 
 
 def register(subparsers):
@@ -65,8 +61,9 @@ def _register_run(subparsers):
                    help="free vibration: M_w0 = 0 and, unless given, alpha_start = 0.05 rad")
     p.add_argument("--t-stop", type=float, help=f"stop time, s (default: {RUN_PERIODS} forcing periods when forced, "
                                                 "the end of --m-ext-csv, else 10 s)")
-    p.add_argument("--step", type=float, help=f"communication step = sample time, s (default: T/{STEPS_PER_PERIOD}, "
-                                              "a whole fraction of the forcing period T, when forced; else 1e-3)")
+    p.add_argument("--step", type=float, help="communication step = sample time, s (default: "
+                                              f"T/{RUN_STEPS_PER_PERIOD}, a whole fraction of the forcing period T, "
+                                              "when forced; else 1e-3)")
     p.add_argument("--m-ext-sine", nargs=2, type=float, metavar=("AMPLITUDE", "OMEGA"),
                    help="add M_ext = AMPLITUDE sin(OMEGA t) (N.m, rad/s) through the FMU input")
     p.add_argument("--m-ext-csv", metavar="FILE", help="add a measured moment M_ext(t) from a CSV file")
@@ -99,14 +96,12 @@ def _check_run(args):
 
 
 def _run(args):
-    from ..analysis.experiment import forced_readings, free_readings
     from ..fmi.default_fmu import resolve_fmu
-    from ..fmi.driver import FmuRunner
     from ..noise import noise_sigma
     from ..parameters import load_toml, parse_assignments
     from ..plotting import phase_plane as plotting
     from ..records import write_record
-    from ..simulation import add_measurement_noise, model_parameters, run_segments
+    from ..simulation import add_measurement_noise, model_parameters, simulate
 
     _check_run(args)
     values = load_toml(args.params) if args.params else {}
@@ -114,45 +109,17 @@ def _run(args):
     parameters, M_const, noise = model_parameters(values, free=args.free)
     M_ext, m_ext_end = _external_moment(args, M_const)
     omega = None if args.free else _known_omega(args, parameters)
-    period = None if omega is None else 2.0 * math.pi / omega
-    step = args.step or (1e-3 if period is None else period / STEPS_PER_PERIOD)
-    t_stop = args.t_stop or m_ext_end or (10.0 if period is None else step * round(RUN_PERIODS * period / step))
-    if m_ext_end is not None and t_stop > m_ext_end:
-        raise UsageError(f"--t-stop {t_stop:g} s is past the end of {args.m_ext_csv} ({m_ext_end:g} s)")
-    if args.t_transient is not None and args.t_transient >= t_stop:
-        raise UsageError(f"--t-transient {args.t_transient:g} s is not before the stop time {t_stop:g} s")
+    t_stop, step = _run_grid(args, omega, m_ext_end)
     sigma = noise_sigma(noise, step)
     fmu = resolve_fmu(args.fmu)
-    with FmuRunner(fmu) as runner:
-        record = run_segments(runner, parameters, [(t_stop, step)], M_ext)
+    result = simulate(fmu, t_stop, step, M_ext, **parameters)
+    record = {name: result[name] for name in result.dtype.names}
     measured = add_measurement_noise(record, sigma, args.seed) if sigma else record
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_record(out / f"{args.name}.csv", measured)
-    label = f"{args.name}: {' '.join(args.assignments) or 'Table 1'}"
-    title = _run_title(args, parameters, M_const)
-    entry = None
-    if not args.free and (omega is not None or args.m_ext_csv):
-        try:
-            entry = forced_readings(measured, parameters, omega, args.t_transient, sigma)
-        except ValueError as e:
-            if omega is not None:
-                raise
-            print(f"phaseplane run: {e}; reporting the free-motion readings only", file=sys.stderr)
-    if entry is None:
-        entry = free_readings(measured, parameters)
-        fig = plotting.free_figure([plotting.free_row(label, measured, entry, parameters)], title,
-                                   _footer(parameters, sigma, step))
-    else:
-        used = entry["readings"]
-        T = 2.0 * math.pi / used["omega"]
-        window = (max(0.0, t_stop - SHOWN_PERIODS * T), t_stop)
-        row = plotting.forced_row(label, measured, entry, parameters, window, record if sigma else None)
-        fig = plotting.forced_figure([row], title, _footer(parameters, sigma, step) +
-                                     f"\nTime history and Lissajous figure: the last {SHOWN_PERIODS} forcing periods "
-                                     f"(T = {T:.4g} s); map and readings after t = {used['t_transient']:.4g} s.")
-        for warning in used["warnings"]:
-            print(f"phaseplane run: warning: {warning}", file=sys.stderr)
+    entry = _run_readings(args, measured, parameters, omega, sigma)
+    fig = _run_figure(args, parameters, M_const, entry, measured, record if sigma else None, (t_stop, step, sigma))
     inputs = {"M_ext": M_const, "m_ext_sine": dict(zip(("amplitude", "omega"), args.m_ext_sine or ())) or None,
               "m_ext_csv": ({"file": args.m_ext_csv, "columns": list(args.m_ext_columns)} if args.m_ext_csv
                             else None)}
@@ -163,6 +130,55 @@ def _run(args):
     plotting.save(fig, out / args.name)
     print(f"phaseplane run: wrote {args.name}.csv, .json, .png, .svg in {out}", file=sys.stderr)
     return 0
+
+
+def _run_grid(args, omega, m_ext_end):
+    """(stop time, step), s: the options', else whole steps of whole forcing periods, else the measured moment's
+    end or 10 s at 1 ms."""
+    period = None if omega is None else 2.0 * math.pi / omega
+    step = args.step or (1e-3 if period is None else period / RUN_STEPS_PER_PERIOD)
+    t_stop = args.t_stop or m_ext_end or (10.0 if period is None else step * round(RUN_PERIODS * period / step))
+    if m_ext_end is not None and t_stop > m_ext_end:
+        raise UsageError(f"--t-stop {t_stop:g} s is past the end of {args.m_ext_csv} ({m_ext_end:g} s)")
+    if args.t_transient is not None and args.t_transient >= t_stop:
+        raise UsageError(f"--t-transient {args.t_transient:g} s is not before the stop time {t_stop:g} s")
+    return t_stop, step
+
+
+def _run_readings(args, measured, parameters, omega, sigma):
+    """The forced readings of the run when it is forced and they can be read, else its free-motion readings."""
+    from ..analysis.experiment import forced_readings, free_readings
+
+    if not args.free and (omega is not None or args.m_ext_csv):
+        try:
+            return forced_readings(measured, parameters, omega, args.t_transient, sigma)
+        except ValueError as e:
+            if omega is not None:
+                raise
+            print(f"phaseplane run: {e}; reporting the free-motion readings only", file=sys.stderr)
+    return free_readings(measured, parameters)
+
+
+def _run_figure(args, parameters, M_const, entry, measured, exact, grid):
+    """The run's figure: the free-motion one, or the forced one over the last RUN_SHOWN_PERIODS periods
+    (``exact``: the record before its noise, or None); prints the readings' warnings."""
+    from ..plotting import phase_plane as plotting
+
+    t_stop, step, sigma = grid
+    label = f"{args.name}: {' '.join(args.assignments) or 'Table 1'}"
+    title = _run_title(args, parameters, M_const)
+    if "readings" not in entry:
+        return plotting.free_figure([plotting.free_row(label, measured, entry, parameters)], title,
+                                    _footer(parameters, sigma, step))
+    used = entry["readings"]
+    T = 2.0 * math.pi / used["omega"]
+    window = (max(0.0, t_stop - RUN_SHOWN_PERIODS * T), t_stop)
+    row = plotting.forced_row(label, measured, entry, parameters, window, exact)
+    for warning in used["warnings"]:
+        print(f"phaseplane run: warning: {warning}", file=sys.stderr)
+    return plotting.forced_figure([row], title, _footer(parameters, sigma, step) +
+                                  f"\nTime history and Lissajous figure: the last {RUN_SHOWN_PERIODS} forcing "
+                                  f"periods (T = {T:.4g} s); map and readings after t = {used['t_transient']:.4g} s.")
 
 
 def _external_moment(args, constant):
@@ -241,7 +257,8 @@ def _register_analyze(subparsers):
                                                      "where the stroboscopic map settles)")
     p.add_argument("--noise-sigma", type=float, help="standard deviation of the noise on the response, rad "
                                                      "(default: estimated from the record; 0: exact)")
-    p.add_argument("--max-period", type=int, default=16, help="largest period the map reading reports (default 16)")
+    p.add_argument("--max-period", type=int, default=MAX_PERIOD,
+                   help=f"largest period the map reading reports (default {MAX_PERIOD})")
     p.add_argument("--json", action="store_true", help="print all readings as JSON")
     _one_line_errors(p)
     p.set_defaults(func=_analyze)
@@ -251,10 +268,6 @@ def _analyze(args):
     from ..analysis.readings import analyze
     from ..records import read_record
 
-    if args.noise_sigma is not None and not (math.isfinite(args.noise_sigma) and args.noise_sigma >= 0):
-        raise UsageError(f"--noise-sigma must be >= 0, got {args.noise_sigma:g}")
-    if args.max_period < 1:
-        raise UsageError(f"--max-period must be >= 1, got {args.max_period}")
     columns = [args.time_column, args.input_column, args.output_column]
     record = read_record(args.record, columns)
     velocity = args.velocity_column

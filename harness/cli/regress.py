@@ -1,12 +1,7 @@
 """The ``phaseplane regress`` subcommand: the FMU against reference results (FMI cross-check layout)."""
 
-import math
-
-from . import UsageError, add_fmu_option
-
-# The library's default, repeated here so that --help needs no numerical import
-# (a test pins the two together).
-DEFAULT_MAX_ERROR = 1e-9
+from . import add_fmu_option
+from ..defaults import MAX_ERROR
 
 
 def register(subparsers):
@@ -18,8 +13,8 @@ def register(subparsers):
                     "Exit code 0 when all pass, 1 when any fails, 2 on bad arguments.")
     add_fmu_option(parser)
     parser.add_argument("--reference", required=True, help="directory of reference cases")
-    parser.add_argument("--max-error", type=float, default=DEFAULT_MAX_ERROR,
-                        help=f"largest allowed absolute error per sample (default {DEFAULT_MAX_ERROR:g})")
+    parser.add_argument("--max-error", type=float, default=MAX_ERROR,
+                        help=f"largest allowed absolute error per sample (default {MAX_ERROR:g})")
     parser.add_argument("--regenerate", action="store_true",
                         help="write the reference cases into --reference instead of comparing")
     parser.set_defaults(func=_regress)
@@ -29,8 +24,6 @@ def _regress(args):
     """``phaseplane regress``: exit code 0 all pass, 1 any fails (2 is raised as a ValueError)."""
     from ..studies.regress import regenerate, regress
 
-    if not (math.isfinite(args.max_error) and args.max_error > 0):
-        raise UsageError(f"--max-error must be finite and > 0, got {args.max_error!r}")
     if args.regenerate:
         for folder in regenerate(args.reference, args.fmu):
             print(folder)

@@ -5,7 +5,9 @@ import json
 import math
 from pathlib import Path
 
-from . import UsageError, add_dask_options, add_fmu_option, add_model_options, model_values
+from . import add_dask_options, add_fmu_option, add_model_options, model_values
+from .. import defaults
+from ..errors import UsageError
 from ..studies.settings import MAX_RUNS, RunSettings
 
 
@@ -118,29 +120,28 @@ def _register_freqresp(subparsers):
     parser.add_argument("--out", required=True, metavar="DIR", help="directory of the results")
     parser.add_argument("--omega", type=float_list, metavar="W1,W2,...",
                         help="forcing angular frequencies, rad/s (instead of the range options)")
-    parser.add_argument("--omega-min", type=float, default=2.0, help="lowest frequency, rad/s (default 2)")
-    parser.add_argument("--omega-max", type=float, default=40.0, help="highest frequency, rad/s (default 40)")
-    parser.add_argument("--n-omega", type=int, default=40, help="frequencies, log-spaced (default 40)")
-    parser.add_argument("--amplitudes", type=float_list, default=[0.5, 1.0, 2.0], metavar="A1,A2,...",
-                        help="forcing amplitudes M_w0, N.m (default 0.5,1,2)")
+    parser.add_argument("--omega-min", type=float, default=defaults.OMEGA_MIN,
+                        help=f"lowest frequency, rad/s (default {defaults.OMEGA_MIN:g})")
+    parser.add_argument("--omega-max", type=float, default=defaults.OMEGA_MAX,
+                        help=f"highest frequency, rad/s (default {defaults.OMEGA_MAX:g})")
+    parser.add_argument("--n-omega", type=int, default=defaults.N_OMEGA,
+                        help=f"frequencies, log-spaced (default {defaults.N_OMEGA})")
+    parser.add_argument("--amplitudes", type=float_list, default=list(defaults.AMPLITUDES), metavar="A1,A2,...",
+                        help="forcing amplitudes M_w0, N.m (default "
+                             f"{','.join(f'{a:g}' for a in defaults.AMPLITUDES)})")
     _add_study_options(parser, "steady forcing periods analysed per run")
     parser.set_defaults(func=_freqresp)
 
 
 def _freqresp(args):
-    import numpy as np
     import pyarrow.csv as pacsv
 
     from ..analysis.linear_model import damping_ratio, natural_frequency
     from ..plotting.studies import frequency_response_plot
     from ..simulation import model_parameters
-    from ..studies.freqresp import frequency_response
+    from ..studies.freqresp import frequencies, frequency_response
 
-    omegas = args.omega
-    if omegas is None:
-        if not (0 < args.omega_min <= args.omega_max and args.n_omega >= 1):
-            raise UsageError("need 0 < --omega-min <= --omega-max and --n-omega >= 1")
-        omegas = np.geomspace(args.omega_min, args.omega_max, args.n_omega).tolist()
+    omegas = args.omega or frequencies(args.omega_min, args.omega_max, args.n_omega)
     values = model_values(args)
     table = frequency_response(omegas, args.amplitudes, settings=_run_settings(args), **_where(args), **values)
     parameters = {name: value for name, value in model_parameters(values)[0].items() if name not in ("M_w0", "omega")}
@@ -165,17 +166,19 @@ def _register_orbit(subparsers):
                     "from the previous end state), record the stroboscopic map after each transient; writes "
                     "orbit.csv and orbit.png to DIR.")
     parser.add_argument("--out", required=True, metavar="DIR", help="directory of the results")
-    parser.add_argument("--parameter", default="omega",
+    parser.add_argument("--parameter", default=defaults.ORBIT_PARAMETER,
                         help="the tunable parameter stepped (omega, M_w0, phi, luz_gen or Table 1 names "
-                             "Omega, Ampl, Luz_gen; default omega)")
+                             f"Omega, Ampl, Luz_gen; default {defaults.ORBIT_PARAMETER})")
     parser.add_argument("--values", type=float_list, metavar="V1,V2,...", help="its values (instead of the range)")
     parser.add_argument("--start", type=float, help="first value of a range")
     parser.add_argument("--stop", type=float, help="last value of a range")
-    parser.add_argument("--num", type=int, default=50, help="values in the range (default 50)")
-    parser.add_argument("--direction", choices=("up", "down", "both"), default="both",
-                        help="step the values up, down or both (two branches; default both)")
-    parser.add_argument("--strobe-phase", type=float, default=0.0, metavar="RAD",
-                        help="forcing phase omega*t + phi of the map instants, rad (default 0)")
+    parser.add_argument("--num", type=int, default=defaults.ORBIT_NUM,
+                        help=f"values in the range (default {defaults.ORBIT_NUM})")
+    parser.add_argument("--direction", choices=("up", "down", "both"), default=defaults.DIRECTION,
+                        help=f"step the values up, down or both (two branches; default {defaults.DIRECTION})")
+    parser.add_argument("--strobe-phase", type=float, default=defaults.STROBE_PHASE, metavar="RAD",
+                        help="forcing phase omega*t + phi of the map instants, rad (default "
+                             f"{defaults.STROBE_PHASE:g})")
     _add_study_options(parser, "map points (forcing periods) recorded per value")
     parser.set_defaults(func=_orbit)
 

@@ -37,6 +37,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, f
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3Int32, fmi3ValueReference
 from fmpy.logging import addLoggerProxy
 
+from ..errors import FmuError, FmuFileError
+
 DEFAULT_OUTPUTS = ("alpha", "alpha_dot")
 
 # Per FMI type (FMI 2.0's and 3.0's names): the ctypes element type and the numpy dtype it is recorded as.
@@ -59,28 +61,6 @@ def _log_message(environment, _instance, status, _category, message):
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_log_message)
-
-
-class FmuError(RuntimeError):
-    """An FMI call returned discard, error or fatal.
-
-    Attributes
-    ----------
-    function : str
-        The FMI function, e.g. ``"fmi2SetReal"``.
-    status : int
-        Its return status (2 discard, 3 error, 4 fatal).
-    messages : list of str
-        What the FMU logged during the failing driver call.
-    """
-
-    def __init__(self, call_error, messages):
-        self.function, self.status, self.messages = call_error.function, call_error.status, list(messages)
-        super().__init__(f"{call_error} The FMU logged: " + ("\n".join(self.messages) or "nothing"))
-
-
-class FmuFileError(ValueError):
-    """The FMU file cannot be loaded: not a zip, truncated, or no usable binary or modelDescription."""
 
 
 class FmuRunner:

@@ -22,7 +22,7 @@ from pathlib import Path
 from distributed import WorkerPlugin
 
 from .. import __version__
-from ..fmi.driver import FmuFileError
+from ..errors import FmuFileError
 from .runners import ShippedFmu, close_runners, file_sha256, fmu_guid
 
 

@@ -15,19 +15,35 @@ which every plot overlays.
 import numpy as np
 import pyarrow as pa
 
+from .. import _validate
 from ..analysis.linear_model import linear_response
+from ..defaults import AMPLITUDES, N_OMEGA, OMEGA_MAX, OMEGA_MIN
 from ..fmi.default_fmu import resolve_fmu
 from .runners import fmu_guid
 from .runs import execute, make_run, run_lost, run_task, study_client, task_fmu
 from .settings import RunSettings
 
-# The command line's defaults: 40 log-spaced frequencies over 2..40 rad/s
-# (Table 1's omega_0 = 14.1 rad/s in the middle), three amplitudes.
-DEFAULT_OMEGAS = tuple(np.geomspace(2.0, 40.0, 40).tolist())
-DEFAULT_AMPLITUDES = (0.5, 1.0, 2.0)
 
 
-def frequency_response(omegas=DEFAULT_OMEGAS, amplitudes=DEFAULT_AMPLITUDES, *, fmu=None, settings=None,
+def frequencies(omega_min=OMEGA_MIN, omega_max=OMEGA_MAX, n=N_OMEGA):
+    """``n`` log-spaced forcing frequencies from ``omega_min`` to ``omega_max`` (rad/s), as a tuple.
+
+    Raises
+    ------
+    ValueError
+        Unless 0 < omega_min <= omega_max and n is an integer >= 1.
+    """
+    omega_min = _validate.positive(omega_min, "omega_min")
+    omega_max = _validate.positive(omega_max, "omega_max")
+    _validate.require(omega_max >= omega_min, "omega_max", f">= omega_min = {omega_min!r}", omega_max)
+    return tuple(np.geomspace(omega_min, omega_max, _validate.count(n, "n_omega")).tolist())
+
+
+# The default frequencies: phaseplane.defaults' range (Table 1's omega_0 = 14.1 rad/s in the middle).
+DEFAULT_OMEGAS = frequencies()
+
+
+def frequency_response(omegas=DEFAULT_OMEGAS, amplitudes=AMPLITUDES, *, fmu=None, settings=None,
                        workers=None, scheduler=None, client=None, progress=False, **parameters) -> pa.Table:
     """First harmonic of alpha for every (M_w0, omega), with eq. (17) alongside.
 

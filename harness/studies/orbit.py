@@ -20,10 +20,11 @@ import math
 import numpy as np
 import pyarrow as pa
 
-from .. import parameters as names
 from ..analysis.poincare import classify_map
+from ..defaults import DIRECTION, ORBIT_PARAMETER, STROBE_PHASE
 from ..fmi.default_fmu import resolve_fmu
 from ..model.parameters import PARAMETERS
+from ..parameters import resolve
 from .runners import cached_runner
 from .runs import execute, make_run, study_client, task_fmu
 from .settings import RunSettings
@@ -109,8 +110,9 @@ def branch_task(branch, fmu):
     return branch.label, follow_branch(cached_runner(fmu), branch)
 
 
-def orbit_diagram(name="omega", values=None, *, fmu=None, settings=None, direction="both", strobe_phase=0.0,
-                  workers=None, scheduler=None, client=None, progress=False, **fixed) -> pa.Table:
+def orbit_diagram(name=ORBIT_PARAMETER, values=None, *, fmu=None, settings=None, direction=DIRECTION,
+                  strobe_phase=STROBE_PHASE, workers=None, scheduler=None, client=None, progress=False,
+                  **fixed) -> pa.Table:
     """Orbit diagram of the tunable parameter ``name`` over ``values``.
 
     Parameters
@@ -166,7 +168,7 @@ def orbit_diagram(name="omega", values=None, *, fmu=None, settings=None, directi
 
 def tunable_name(name):
     """FMU name of a tunable parameter given by either name; ValueError otherwise."""
-    fmu_name = next(iter(names.resolve({name: 0.0})[0]), None)
+    fmu_name = next(iter(resolve({name: 0.0})[0]), None)
     if fmu_name not in TUNABLE:
         allowed = ", ".join(f"{n} ({PARAMETERS[n].paper_name})" if PARAMETERS[n].paper_name else n for n in TUNABLE)
         raise ValueError(f"the orbit diagram steps a tunable parameter ({allowed}), not {name}: "

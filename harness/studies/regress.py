@@ -36,6 +36,8 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import validate_signal
 
+from .. import _validate
+from ..defaults import MAX_ERROR
 from ..fmi.default_fmu import resolve_fmu
 from ..fmi.fresh_process import run_isolated
 from ..parameters import load_toml
@@ -46,9 +48,6 @@ from .variants import VARIANTS
 MODEL = "SteeringPendulum"
 T_STOP, STEP = 20.0, 0.01
 OUTPUTS = ("alpha", "alpha_dot")
-# Same machine and libm give the same bits; 1e-9 leaves room for another
-# libm or numpy, far below any change of the model.
-DEFAULT_MAX_ERROR = 1e-9
 # Decimals of the reference values (rad, rad/s, N.m, s): rounding to 1e-10
 # costs at most 5e-11 of the 1e-9 tolerance, and a difference in the last
 # bits of a result (~1e-17) moves a rounded value with odds of ~1e-7.
@@ -285,7 +284,7 @@ def _compare_signal(case, signal, t, y, t_ref, y_ref, max_error):
     return SignalResult(case, signal, error, int(outside.sum()), int(t.size), passed)
 
 
-def regress(reference="tests/reference", fmu=None, max_error=DEFAULT_MAX_ERROR) -> list:
+def regress(reference="tests/reference", fmu=None, max_error=MAX_ERROR) -> list:
     """Compare ``fmu`` (default: the package's own) with every case folder of ``reference``.
 
     Parameters
@@ -308,8 +307,7 @@ def regress(reference="tests/reference", fmu=None, max_error=DEFAULT_MAX_ERROR) 
         If ``reference`` is not a directory or holds no case, or a case
         folder is malformed.
     """
-    if not (math.isfinite(max_error) and max_error > 0):
-        raise ValueError(f"max_error must be finite and > 0, got {max_error!r}")
+    max_error = _validate.positive(max_error, "max_error")
     if not Path(reference).is_dir():
         raise ValueError(f"reference directory not found: {reference}")
     folders = sorted(path.parent for path in Path(reference).glob(f"*/{MODEL}_ref.csv"))

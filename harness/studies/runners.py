@@ -20,7 +20,8 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from ..fmi.driver import FmuFileError, FmuRunner
+from ..errors import FmuFileError
+from ..fmi.driver import FmuRunner
 
 _RUNNERS = {}  # (thread id, path or SHA-256) -> FmuRunner of this process (a Dask worker, or the client)
 # fmpy changes the process's working directory while it loads an FMU's binary: one load at a time, or

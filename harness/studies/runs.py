@@ -18,13 +18,14 @@ import sys
 import numpy as np
 import pyarrow as pa
 
-from .. import parameters as names
+from .._validate import require
+from ..errors import FmuError
 from ..analysis.readings import analyze
-from ..fmi.driver import FmuError
 from ..model.parameters import ParameterError, check_parameters
 from ..noise import add_noise, noise_sigma
+from ..parameters import resolve
 from .runners import cached_runner, close_runners, discard_runner
-from .settings import N_HARMONICS, RunSettings, require
+from .settings import N_HARMONICS, RunSettings
 
 # The scalar readings of one run and their Arrow types, in column order.
 READINGS = {
@@ -73,7 +74,7 @@ def make_run(values, settings, guid, labels=None):
     ValueError
         For an unknown name or a value the model does not allow.
     """
-    fmu_values, noise = names.resolve(values)
+    fmu_values, noise = resolve(values)
     noise = {name: float(value) for name, value in noise.items()}
     try:
         full = check_parameters(fmu_values)

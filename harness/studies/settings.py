@@ -1,15 +1,19 @@
 """How long and how finely each run of a study is simulated and read.
 
-Standard library only, so that the command line can show these defaults
-without importing the numerical stack.
+Standard library only (its checks are :mod:`phaseplane._validate`'s scalar
+ones), so that the command line can show these defaults without importing
+the numerical stack.
 """
 
 import dataclasses
 import math
 
-# THD is read from this many harmonics; a period needs more than twice as
+from .. import defaults
+from .._validate import count, is_int, nonnegative, require
+
+# THD is read from N_HARMONICS harmonics; a period needs more than twice as
 # many samples to resolve them.
-N_HARMONICS = 10
+N_HARMONICS = defaults.N_HARMONICS
 MIN_STEPS_PER_PERIOD = 2 * N_HARMONICS + 2
 # Most communication steps of one run: its record (time, alpha, M_w, stuck)
 # and the analysis's copies take some 100 bytes a step, 1 GB at this size,
@@ -18,17 +22,6 @@ MAX_RUN_STEPS = 10_000_000
 # Most runs of a sweep unless forced (--force): some hours on a workstation,
 # and every run is defined in memory before the first starts.
 MAX_RUNS = 100_000
-
-
-def is_int(value):
-    """Whether ``value`` is an int proper (not a bool, not an integral float)."""
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def require(ok, key, allowed, value):
-    """ValueError ``"<key> = <value> is not allowed: it must be <allowed>"`` unless ``ok``."""
-    if not ok:
-        raise ValueError(f"{key} = {value!r} is not allowed: it must be {allowed}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,22 +45,20 @@ class RunSettings:
         Seed of the measurement noise (combined with each run's key).
     """
 
-    t_transient: float = 40.0
-    periods: int = 20
-    steps_per_period: int = 64
-    max_period: int = 16
-    seed: int = 0
+    t_transient: float = defaults.T_TRANSIENT
+    periods: int = defaults.PERIODS
+    steps_per_period: int = defaults.STEPS_PER_PERIOD
+    max_period: int = defaults.MAX_PERIOD
+    seed: int = defaults.SEED
 
     def __post_init__(self):
-        require(math.isfinite(self.t_transient) and self.t_transient >= 0, "run.t_transient",
-                 "a number of seconds >= 0", self.t_transient)
-        require(is_int(self.periods) and self.periods >= 2, "run.periods", "an integer >= 2", self.periods)
+        nonnegative(self.t_transient, "run.t_transient")
+        count(self.periods, "run.periods", 2)
         require(is_int(self.steps_per_period) and self.steps_per_period >= MIN_STEPS_PER_PERIOD,
-                 "run.steps_per_period", f"an integer >= {MIN_STEPS_PER_PERIOD} (to resolve {N_HARMONICS} "
-                 "harmonics)", self.steps_per_period)
-        require(is_int(self.max_period) and self.max_period >= 1, "run.max_period", "an integer >= 1",
-                 self.max_period)
-        require(is_int(self.seed) and self.seed >= 0, "run.seed", "an integer >= 0", self.seed)
+                "run.steps_per_period", f"an integer >= {MIN_STEPS_PER_PERIOD} (to resolve {N_HARMONICS} "
+                "harmonics)", self.steps_per_period)
+        count(self.max_period, "run.max_period")
+        count(self.seed, "run.seed", 0)
         steps = self.periods * self.steps_per_period
         if steps > MAX_RUN_STEPS:
             raise ValueError(f"run.periods x run.steps_per_period = {self.periods} x {self.steps_per_period} = "

@@ -7,7 +7,7 @@ without importing the numerical stack.
 import dataclasses
 import math
 
-from .settings import is_int, require
+from .._validate import is_int, require
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 # Speeds, m/s: 33 log-spaced from 5 mm/s to 60 m/s, through both linear critical speeds of Table 1's

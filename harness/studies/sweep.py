@@ -50,11 +50,13 @@ import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from .. import parameters as names
+from .._validate import finite, is_int, require
+from ..errors import StoreInUse
 from ..fmi.default_fmu import resolve_fmu
+from ..parameters import load_toml, resolve
 from .runners import fmu_guid
 from .runs import NUMERIC_READINGS, READINGS, execute, make_run, run_lost, run_task, study_client, task_fmu
-from .settings import MAX_RUNS, RunSettings, is_int, require
+from .settings import MAX_RUNS, RunSettings
 
 SPEC_TABLES = ("fixed", "grid", "random", "run", "heatmap")
 
@@ -88,7 +90,7 @@ def load_spec(path, guid, force=False):
     ValueError
         Naming the bad key and what is allowed there.
     """
-    spec = names.load_toml(path)
+    spec = load_toml(path)
     try:
         return parse_spec(spec, guid, force)
     except ValueError as e:
@@ -107,7 +109,7 @@ def parse_spec(spec, guid, force=False):
         raise ValueError("give exactly one of the tables [grid] (cartesian product) and [random] (sample)")
     fixed = _table(spec, "fixed")
     for name, value in fixed.items():
-        _number(f"fixed.{name}", value)
+        finite(value, f"fixed.{name}")
     settings = _settings(_table(spec, "run"))
     limit = math.inf if force else MAX_RUNS
     points = _grid(_table(spec, "grid"), limit) if "grid" in spec else _random(_table(spec, "random"), limit)
@@ -139,12 +141,6 @@ def _table(spec, name):
     return table
 
 
-def _number(key, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{key} = {value!r} is not allowed: it must be a finite number")
-    return float(value)
-
-
 def _settings(table):
     fields = [f.name for f in dataclasses.fields(RunSettings)]
     _known_keys(table, fields, "[run]")
@@ -154,7 +150,7 @@ def _settings(table):
 def _check_name(key, name):
     """A sweepable name, or ValueError listing the allowed ones."""
     try:
-        names.resolve({name: 0.0})
+        resolve({name: 0.0})
     except ValueError as e:
         raise ValueError(f"{key}: {e}") from None
 
@@ -184,13 +180,13 @@ def _axis(key, value, limit):
     if isinstance(value, list):
         if not value:
             raise ValueError(f"{key} is an empty list")
-        return [_number(f"{key}[{i}]", v) for i, v in enumerate(value)]
+        return [finite(v, f"{key}[{i}]") for i, v in enumerate(value)]
     if isinstance(value, dict):
         _known_keys(value, ("start", "stop", "num", "log"), key)
         missing = [k for k in ("start", "stop", "num") if k not in value]
         if missing:
             raise ValueError(f"{key} needs {', '.join(missing)} (a range is {{start, stop, num[, log]}})")
-        start, stop = _number(f"{key}.start", value["start"]), _number(f"{key}.stop", value["stop"])
+        start, stop = finite(value["start"], f"{key}.start"), finite(value["stop"], f"{key}.stop")
         num = value["num"]
         require(is_int(num) and num >= 1, f"{key}.num", "an integer >= 1", num)
         _require_runs(num, limit, f"{key}.num = {num}")
@@ -228,7 +224,7 @@ def _range(key, name, value):
         low, high, log = value.get("low"), value.get("high"), value.get("log", False)
     else:
         raise ValueError(f"{key} = {value!r} is not allowed: it must be [low, high] or {{low, high[, log]}}")
-    low, high = _number(f"{key}.low", low), _number(f"{key}.high", high)
+    low, high = finite(low, f"{key}.low"), finite(high, f"{key}.high")
     require(low <= high, f"{key}", "a range with low <= high", [low, high])
     require(not log or low > 0, f"{key}.low", "> 0 for a log range", low)
     return low, high, bool(log)
@@ -251,10 +247,6 @@ def _heatmaps(tables, varied):
                 raise ValueError(f"{where}.{axis} = {table.get(axis)!r} is not allowed: it must be a swept name "
                                  f"({', '.join(varied)})")
     return tables
-
-
-class StoreInUse(ValueError):
-    """Another sweep is writing to the same result directory."""
 
 
 class ResultStore:

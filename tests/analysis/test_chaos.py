@@ -65,7 +65,7 @@ def test_given_c_values_are_used():
         (dict(c=0.0), "every c must lie in \\(0, pi\\)"),
         (dict(c=[1.0, np.pi]), "every c must lie in \\(0, pi\\)"),
         (dict(c=4.0), "every c must lie in \\(0, pi\\)"),
-        (dict(n_c=0), "n_c must be an integer >= 1"),
+        (dict(n_c=0), "n_c = .* is not allowed: it must be an integer >= 1"),
     ],
 )
 def test_errors(kwargs, message):

@@ -193,9 +193,9 @@ def test_loop_area_identity_for_kinked_responses(shape):
     "kwargs, message",
     [
         (dict(n=10, t=np.linspace(0.0, 4 * T, 4 * 8 + 1)), "cannot resolve 10 harmonics"),
-        (dict(n=0), "n must be an integer >= 1"),
-        (dict(n=2.5), "n must be an integer >= 1"),
-        (dict(omega=0.0), "omega must be positive"),
+        (dict(n=0), "n = .* is not allowed: it must be an integer >= 1"),
+        (dict(n=2.5), "n = .* is not allowed: it must be an integer >= 1"),
+        (dict(omega=0.0), "omega = .* is not allowed: it must be a finite number > 0"),
         (dict(t_transient=3.9 * T), "no whole forcing period"),
         (dict(x=np.zeros(10)), "x has 10 samples"),
     ],

@@ -185,9 +185,9 @@ def test_including_the_transient_changes_the_loop():
     "kwargs, message",
     [
         (dict(t_transient=20.0), "no whole forcing period"),
-        (dict(omega=0.0), "omega must be positive"),
-        (dict(omega=-1.0), "omega must be positive"),
-        (dict(t_transient=np.nan), "t_transient must be a finite scalar"),
+        (dict(omega=0.0), "omega = .* is not allowed: it must be a finite number > 0"),
+        (dict(omega=-1.0), "omega = .* is not allowed: it must be a finite number > 0"),
+        (dict(t_transient=np.nan), "t_transient = .* is not allowed: it must be a finite number"),
     ],
 )
 def test_steady_window_errors(kwargs, message):
@@ -216,9 +216,9 @@ def test_loop_area_errors():
     [
         (1.0, 1.0, 0.0, "sin\\(lag\\) = 0"),
         (1.0, 1.0, np.pi, "sin\\(lag\\) = 0"),
-        (0.0, 1.0, 0.5, "A must be positive"),
-        (1.0, -1.0, 0.5, "B must be positive"),
-        (1.0, 1.0, np.inf, "lag must be a finite scalar"),
+        (0.0, 1.0, 0.5, "A = .* is not allowed: it must be a finite number > 0"),
+        (1.0, -1.0, 0.5, "B = .* is not allowed: it must be a finite number > 0"),
+        (1.0, 1.0, np.inf, "lag = .* is not allowed: it must be a finite number"),
     ],
 )
 def test_eq13_residual_errors(A, B, lag, message):
@@ -227,7 +227,7 @@ def test_eq13_residual_errors(A, B, lag, message):
 
 
 def test_ellipse_errors():
-    with pytest.raises(ValueError, match="n must be an integer >= 3"):
+    with pytest.raises(ValueError, match="n = .* is not allowed: it must be an integer >= 3"):
         ellipse_eq13(1.0, 1.0, 0.5, n=2)
-    with pytest.raises(ValueError, match="A must be a finite scalar"):
+    with pytest.raises(ValueError, match="A = .* is not allowed: it must be a finite number"):
         ellipse_area(np.nan, 1.0, 0.5)

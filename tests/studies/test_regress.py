@@ -91,7 +91,7 @@ def test_regenerating_an_unchanged_model_changes_no_byte(capsys, fmu_path, tmp_p
 @pytest.mark.parametrize("args, message", [
     (["--reference", "no/such/dir"], "reference directory not found"),
     (["--reference", "."], "no reference case"),
-    (["--reference", str(REFERENCE), "--max-error", "0"], "--max-error must be"),
+    (["--reference", str(REFERENCE), "--max-error", "0"], "max_error = 0.0 is not allowed"),
     (["--reference", str(REFERENCE), "--fmu", "no/such.fmu"], "FMU not found"),
 ])
 def test_bad_arguments_exit_2_with_one_line(capsys, fmu_path, args, message):
