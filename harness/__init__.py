@@ -8,8 +8,9 @@ paper's eq. 14 with freeplay and stick-slip friction) and its analyses, after
     r = pp.simulate(t_stop=20, step=0.01, M_w0=1, omega=1)
     pp.analyze(r["time"], r["M_w"], r["alpha"], omega=1)["poincare"]
 
-Functions (each the same as the ``phaseplane`` command of the same name,
-with the same defaults, returning data instead of writing files):
+Functions (each the ``phaseplane`` command it names, with the same
+defaults, :mod:`.defaults`, returning data instead of writing files; the
+README says where a command's form differs):
 
 - :func:`simulate`: one run of the FMU through fmpy -> structured array;
 - :func:`analyze`: the phase-plane readings of a record of moment and angle;

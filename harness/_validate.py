@@ -38,7 +38,7 @@ def number(value, name):
     parameters, for one, say which values each allows.
     """
     value = _scalar(value)
-    require(_is_real(value), name, "a number", value)
+    require(_is_real(value), name, "a number" + (", not a string" if isinstance(value, str) else ""), value)
     return value
 
 

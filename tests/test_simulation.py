@@ -33,8 +33,8 @@ def test_table1_names_and_free_defaults():
 
 
 @pytest.mark.parametrize("values, words", [({"Kk": 1}, "unknown parameter 'Kk'"),
-                                           ({"np": -1e-9}, "noise power np must be >= 0"),
-                                           ({"sigma": -1}, "noise sigma must be >= 0"),
+                                           ({"np": -1e-9}, "noise power np = -1e-09 is not allowed: it must be a finite number >= 0"),
+                                           ({"sigma": -1}, "noise sigma = -1.0 is not allowed: it must be a finite number >= 0"),
                                            ({"J": 0}, "J = 0.0 is not allowed")])
 def test_bad_parameters(values, words):
     with pytest.raises(ValueError, match=words):

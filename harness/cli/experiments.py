@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from . import add_fmu_option
+from .. import _validate
 from ..defaults import MAX_PERIOD, RUN_PERIODS, RUN_SHOWN_PERIODS, RUN_STEPS_PER_PERIOD
 from ..errors import UsageError
 
@@ -83,14 +84,12 @@ def _register_run(subparsers):
 
 
 def _check_run(args):
-    """The run's options, checked: UsageError naming the option and what is allowed."""
-    for option, value in (("--step", args.step), ("--t-stop", args.t_stop)):
-        if value is not None and not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{option} must be a number of seconds > 0, got {value:g}")
-    if args.t_transient is not None and not (math.isfinite(args.t_transient) and args.t_transient >= 0):
-        raise UsageError(f"--t-transient must be a number of seconds >= 0, got {args.t_transient:g}")
-    if args.omega is not None and not (math.isfinite(args.omega) and args.omega > 0):
-        raise UsageError(f"--omega must be > 0 rad/s, got {args.omega:g}")
+    """The run's options, checked before anything runs (the grid is made of them), named as options."""
+    for option in ("step", "t_stop", "omega"):
+        if getattr(args, option) is not None:
+            _validate.positive(getattr(args, option), f"--{option.replace('_', '-')}")
+    if args.t_transient is not None:
+        _validate.nonnegative(args.t_transient, "--t-transient")
     if Path(args.name).name != args.name or args.name in ("", ".", ".."):
         raise UsageError(f"--name must be a plain file name (its files go into --out), got {args.name!r}")
 

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pyarrow as pa
 
-from .._validate import require
+from .._validate import count, require
 from ..errors import FmuError
 from ..analysis.readings import analyze
 from ..model.parameters import ParameterError, check_parameters
@@ -220,8 +220,8 @@ def study_client(workers=None, scheduler=None, client=None):
     if client is not None:
         yield client
         return
-    if workers is not None and workers < 0:
-        raise ValueError(f"workers must be >= 0 (0: no Dask, serially in this process), got {workers}")
+    if workers is not None:
+        workers = count(workers, "workers (0: no Dask, serially in this process)", 0)
     if workers == 0 and not scheduler:
         yield None
         return

@@ -83,7 +83,7 @@ def test_run_with_measured_moment(fmu_path, tmp_path):
 def test_bad_inputs(fmu_path, record_csv, tmp_path, capsys):
     fmu = ["--fmu", str(fmu_path)]
     one_line_error(capsys, ["run", "Kx=1", *fmu], "unknown parameter 'Kx'")
-    one_line_error(capsys, ["run", "np=-5e-10", *fmu], "noise power np must be >= 0")
+    one_line_error(capsys, ["run", "np=-5e-10", *fmu], "noise power np = -5e-10 is not allowed: it must be a finite number >= 0")
     one_line_error(capsys, ["run", "--fmu", str(tmp_path / "none.fmu")], "FMU not found", "none.fmu")
     one_line_error(capsys, ["paper", "--out", str(tmp_path), "--fmu", str(tmp_path / "none.fmu")], "FMU not found")
     one_line_error(capsys, ["analyze", str(record_csv), "--omega", "1"], "no column 'time'", "'t', 'M', 'alpha'")
@@ -134,11 +134,11 @@ def test_analyze_and_run_errors_are_one_line(fmu_path, record_csv, tmp_path, cap
     t = np.arange(0.0, 50.0, 0.01)
     write_record(tmp_path / "flat.csv", {"time": t, "M_w": np.zeros_like(t), "alpha": np.sin(t)})
     one_line_error(capsys, ["analyze", str(tmp_path / "flat.csv")], "omega not given", "constant")
-    one_line_error(capsys, ["analyze", str(record_csv), "--noise-sigma", "-1"], "--noise-sigma")
+    one_line_error(capsys, ["analyze", str(record_csv), "--noise-sigma", "-1"], "noise_sigma = -1.0 is not allowed")
     one_line_error(capsys, ["analyze", str(record_csv), "--omega", "abc"], "invalid float value: 'abc'")
     fmu = ["--fmu", str(fmu_path), "--out", str(tmp_path)]
-    one_line_error(capsys, ["run", "--step", "0", *fmu], "--step must be a number of seconds > 0")
-    one_line_error(capsys, ["run", "--t-stop", "0", *fmu], "--t-stop must be a number of seconds > 0")
+    one_line_error(capsys, ["run", "--step", "0", *fmu], "--step = 0.0 is not allowed: it must be a finite number > 0")
+    one_line_error(capsys, ["run", "--t-stop", "0", *fmu], "--t-stop = 0.0 is not allowed: it must be a finite number > 0")
     one_line_error(capsys, ["run", "--t-stop", "nan", *fmu], "--t-stop")
     one_line_error(capsys, ["run", "--name", "../../x", *fmu], "--name must be a plain file name")
     one_line_error(capsys, ["run", "--t-transient", "20", "--t-stop", "10", *fmu], "not before the stop time")
