@@ -26,7 +26,7 @@ def closed_form(M_w0, omega):
 
 
 def test_table1_names_and_free_defaults():
-    parameters, M_ext, noise = model_parameters({"K": "50", "Luz": 0, "np": 5e-10}, free=True)
+    parameters, M_ext, noise = model_parameters({"K": 50, "Luz": 0, "np": 5e-10}, free=True)
     assert (parameters["k"], parameters["alpha_0"], parameters["M_w0"]) == (50.0, 0.0, 0.0)
     assert parameters["alpha_start"] == FREE_ALPHA_START and M_ext == 0.0
     assert noise_sigma(noise, 1e-3) == pytest.approx(math.sqrt(5e-10 / 1e-3))

@@ -134,7 +134,8 @@ def test_analyze_and_run_errors_are_one_line(fmu_path, record_csv, tmp_path, cap
     t = np.arange(0.0, 50.0, 0.01)
     write_record(tmp_path / "flat.csv", {"time": t, "M_w": np.zeros_like(t), "alpha": np.sin(t)})
     one_line_error(capsys, ["analyze", str(tmp_path / "flat.csv")], "omega not given", "constant")
-    one_line_error(capsys, ["analyze", str(record_csv), "--noise-sigma", "-1"], "noise_sigma = -1.0 is not allowed")
+    one_line_error(capsys, ["analyze", str(record_csv), "--time-column", "t", "--input-column", "M", "--noise-sigma",
+                            "-1"], "noise_sigma = -1.0 is not allowed")
     one_line_error(capsys, ["analyze", str(record_csv), "--omega", "abc"], "invalid float value: 'abc'")
     fmu = ["--fmu", str(fmu_path), "--out", str(tmp_path)]
     one_line_error(capsys, ["run", "--step", "0", *fmu], "--step = 0.0 is not allowed: it must be a finite number > 0")
