@@ -4,7 +4,8 @@ The record: 20,000 samples (200 s at 10 ms) of a linear oscillator forced
 at 1 rad/s, its decaying transient and its steady response in closed form,
 with seeded white noise of 1e-4 rad on the angle; ``analyze`` is called
 with its defaults (omega, transient and noise found from the record) and
-with them given. Every call of a ``_validate`` function counts, those
+with them given; and a quasi-periodic record of as many samples (two
+incommensurate tones), whose reading runs the 0-1 and determinism tests. Every call of a ``_validate`` function counts, those
 made inside another check (``record`` calls ``same_length``, which calls
 ``signal``) too; ``--callers`` lists where they come from.
 
@@ -71,9 +72,13 @@ def main():
     parser.add_argument("--callers", action="store_true", help="list the calls by caller")
     args = parser.parse_args()
     t, M_w, alpha = oscillator_record()
+    # a quasi-periodic response: the forcing at 10 rad/s and a tone at 10 sqrt(2) rad/s (318 map points,
+    # enough for the 0-1 and determinism tests)
+    quasi = np.sin(10 * t - 0.3) + 0.4 * np.sin(10 * np.sqrt(2) * t)
     cases = {"defaults (omega, transient, noise found)": lambda: analyze(t, M_w, alpha),
              "omega, t_transient, noise_sigma given": lambda: analyze(t, M_w, alpha, omega=1.0, t_transient=60.0,
-                                                                     noise_sigma=1e-4)}
+                                                                     noise_sigma=1e-4),
+             "a quasi-periodic record, defaults": lambda: analyze(t, np.sin(10 * t), quasi)}
     for label, call in cases.items():
         counts, callers = count_checks(call)
         print(f"analyze() of {t.size} samples, {label}: {sum(counts.values())} checks")

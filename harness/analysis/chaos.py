@@ -13,6 +13,9 @@ import numpy as np
 
 from .. import _validate
 
+# Frequencies c the 0-1 test draws by default (their median K is the result).
+N_C = 100
+
 
 def _mean_square_displacement(z, n_cut):
     """M(n) = mean_j |z[j+n] - z[j]|**2 for n = 1..n_cut, along the last axis.
@@ -32,7 +35,7 @@ def _mean_square_displacement(z, n_cut):
     return total / (N - lags)
 
 
-def zero_one_test(x, c=None, n_c=100, seed=0, noise_variance=0.0):
+def zero_one_test(x, c=None, n_c=N_C, seed=0, noise_variance=0.0):
     """0-1 test for chaos: K ~ 0 for regular dynamics, K ~ 1 for chaotic.
 
     For each c, the translation variables p_c(n) + i q_c(n) = sum_{j<=n}
@@ -92,11 +95,20 @@ def zero_one_test(x, c=None, n_c=100, seed=0, noise_variance=0.0):
     x = _validate.signal(x, "x", 100)
     noise_variance = _validate.nonnegative(noise_variance, "noise_variance")
     if c is None:
-        n_c = _validate.count(n_c, "n_c")
-        c = np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)
+        c = _random_c(_validate.count(n_c, "n_c"), seed)
     c = _validate.signal(np.atleast_1d(c), "c", 1)
     if np.any((c <= 0) | (c >= np.pi)):
         raise ValueError("every c must lie in (0, pi)")
+    return _zero_one_test(x, c, noise_variance)
+
+
+def _random_c(n_c=N_C, seed=0):
+    """The default frequencies c of the 0-1 test: n_c drawn in (pi/5, 4 pi/5), away from resonances."""
+    return np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)
+
+
+def _zero_one_test(x, c, noise_variance):
+    """:func:`zero_one_test` of checked values (x at least 100 samples, every c in (0, pi))."""
     # no variation beyond rounding: D_c(n) has no variance and K_c would be 0/0
     if np.ptp(x) <= 8 * np.finfo(float).eps * np.max(np.abs(x)):
         return 0.0
@@ -155,6 +167,11 @@ def determinism(points, k=4, seed=0):
     k = _validate.count(k, "k")
     if p.ndim != 2 or len(p) < k + 3 or not np.all(np.isfinite(p)):
         raise ValueError(f"points must be a finite (N, D) array with N >= {k + 3}, got shape {p.shape}")
+    return _determinism(p, k, seed)
+
+
+def _determinism(p, k=4, seed=0):
+    """:func:`determinism` of a checked (N, D) array, N >= k + 3."""
     current, successor = p[:-1], p[1:]
     neighbours = _chebyshev_neighbours(current, k)
     error = np.max(np.abs(successor - successor[neighbours].mean(axis=1)), axis=-1)

@@ -30,7 +30,7 @@ from scipy.stats import chi2, spearmanr
 
 from .. import _validate
 from ..defaults import MAX_PERIOD
-from .chaos import determinism, zero_one_test
+from .chaos import _determinism, _random_c, _zero_one_test
 from .artefacts import spans_gap
 from .sampling import _interpolate
 
@@ -617,8 +617,8 @@ def _aperiodic_reading(result, p, noise, error, tolerance, longest, hidden):
     if signal_to_noise[0] <= SIGNAL_TO_NOISE:
         return _undetermined(result, "noise too large", "not periodic, and the map's spread is within the noise (and "
                              "the record's resolution)")
-    rho = determinism(scores)
-    K = zero_one_test(scores[:, 0], noise_variance=noise_var[0])
+    rho = _determinism(scores)
+    K = _zero_one_test(scores[:, 0], _random_c(), float(noise_var[0]))
     result |= {"chaos_01": K, "determinism": rho}
     if rho > DETERMINISM_MAX:
         return _undetermined(result, "noise too large", f"not periodic, and no deterministic rule shows above the "
