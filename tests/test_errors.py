@@ -17,11 +17,10 @@ def test_every_error_is_exported_documented_and_of_its_kind():
 
 
 def test_the_modules_that_raise_them_raise_these_classes():
-    from phaseplane.cli import UsageError
     from phaseplane.fmi.driver import FmuError, FmuFileError
     from phaseplane.model.parameters import ParameterError
     from phaseplane.process_pool import WorkerDied
     from phaseplane.studies.sweep import StoreInUse
 
-    assert (FmuError, FmuFileError, WorkerDied, StoreInUse, UsageError, ParameterError) == \
-           (pp.FmuError, pp.FmuFileError, pp.WorkerDied, pp.StoreInUse, pp.UsageError, pp.ParameterError)
+    assert (FmuError, FmuFileError, WorkerDied, StoreInUse, ParameterError) == \
+           (pp.FmuError, pp.FmuFileError, pp.WorkerDied, pp.StoreInUse, pp.ParameterError)

@@ -13,8 +13,6 @@ import argparse
 import importlib
 import sys
 
-from ..errors import UsageError
-
 # Modules providing subcommands, in the order --help lists them.
 COMMAND_MODULES = ("experiments", "regress", "studies", "shimmy", "identify", "diagnose", "build")
 
