@@ -79,8 +79,8 @@ def frequency_response(omegas=DEFAULT_OMEGAS, amplitudes=AMPLITUDES, *, fmu=None
         ``thd``, ``map_classification``, ``error`` (empty, or why the run
         failed). ``.to_pandas()`` gives a DataFrame.
     """
-    if any(a == 0 for a in amplitudes):
-        raise ValueError("amplitudes M_w0 must be non-zero: the gain is B1/M_w0")
+    for amplitude in amplitudes:
+        _validate.require(amplitude != 0, "amplitude M_w0", "non-zero (the gain is B1/M_w0)", amplitude)
     if {"M_w0", "Ampl", "omega", "Omega"} & parameters.keys():
         raise ValueError("M_w0 and omega are the axes of the frequency response: give them as amplitudes "
                          "and omegas, not as parameters")

@@ -20,6 +20,7 @@ import math
 import numpy as np
 import pyarrow as pa
 
+from .._validate import require
 from ..analysis.poincare import classify_map
 from ..defaults import DIRECTION, ORBIT_PARAMETER, STROBE_PHASE
 from ..fmi.default_fmu import resolve_fmu
@@ -145,8 +146,7 @@ def orbit_diagram(name=ORBIT_PARAMETER, values=None, *, fmu=None, settings=None,
         that value's map.
     """
     fmu_name = tunable_name(name)
-    if direction not in DIRECTIONS:
-        raise ValueError(f"direction {direction!r} is not allowed: it must be one of {', '.join(DIRECTIONS)}")
+    require(direction in DIRECTIONS, "direction", f"one of {', '.join(DIRECTIONS)}", direction)
     if values is None or not len(values):
         raise ValueError("values is empty: give at least one value")
     if fixed.keys() & {name, fmu_name}:
