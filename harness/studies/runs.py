@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pyarrow as pa
 
-from .._validate import count, require
+from .._validate import is_int, require
 from ..errors import FmuError
 from ..analysis.readings import analyze
 from ..model.parameters import ParameterError, check_parameters
@@ -221,7 +221,8 @@ def study_client(workers=None, scheduler=None, client=None):
         yield client
         return
     if workers is not None:
-        workers = count(workers, "workers (0: no Dask, serially in this process)", 0)
+        require(is_int(workers) and workers >= 0, "workers", "an integer >= 0 (0: no Dask, serially in this process)",
+                workers)
     if workers == 0 and not scheduler:
         yield None
         return
