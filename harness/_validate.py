@@ -44,26 +44,17 @@ def number(value, name):
 
 def finite(value, name):
     """Return ``value`` as a finite float."""
-    value = _scalar(value)
-    ok = _is_real(value) and math.isfinite(value)
-    require(ok, name, "a finite number", float(value) if _is_real(value) else value)
-    return float(value)
+    return _real(value, name, "a finite number", lambda v: True)
 
 
 def positive(value, name):
     """Return ``value`` as a float, requiring it finite and > 0."""
-    value = _scalar(value)
-    ok = _is_real(value) and math.isfinite(value) and value > 0
-    require(ok, name, "a finite number > 0", float(value) if _is_real(value) else value)
-    return float(value)
+    return _real(value, name, "a finite number > 0", lambda v: v > 0)
 
 
 def nonnegative(value, name):
     """Return ``value`` as a float, requiring it finite and >= 0."""
-    value = _scalar(value)
-    ok = _is_real(value) and math.isfinite(value) and value >= 0
-    require(ok, name, "a finite number >= 0", float(value) if _is_real(value) else value)
-    return float(value)
+    return _real(value, name, "a finite number >= 0", lambda v: v >= 0)
 
 
 def count(value, name, minimum=1):
@@ -71,6 +62,14 @@ def count(value, name, minimum=1):
     value = _scalar(value)
     require(is_int(value) and value >= minimum, name, f"an integer >= {minimum}", value)
     return int(value)
+
+
+def _real(value, name, allowed, within):
+    """``value`` as a float if it is a finite real number ``within`` allows; else ValueError."""
+    value = _scalar(value)
+    real = _is_real(value)
+    require(real and math.isfinite(value) and within(value), name, allowed, float(value) if real else value)
+    return float(value)
 
 
 def _is_real(value):
