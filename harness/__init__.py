@@ -8,8 +8,9 @@ paper's eq. 14 with freeplay and stick-slip friction) and its analyses, after
     r = pp.simulate(t_stop=20, step=0.01, M_w0=1, omega=1)
     pp.analyze(r["time"], r["M_w"], r["alpha"], omega=1)["poincare"]
 
-Functions (each the same as the ``phaseplane`` command of the same name,
-with the same defaults, returning data instead of writing files):
+Functions (each the ``phaseplane`` command it names, with the same
+defaults, :mod:`.defaults`, returning data instead of writing files; the
+README says where a command's form differs):
 
 - :func:`simulate`: one run of the FMU through fmpy -> structured array;
 - :func:`analyze`: the phase-plane readings of a record of moment and angle;
@@ -21,6 +22,12 @@ with the same defaults, returning data instead of writing files):
 - :func:`diagnose`: whether a record shows freeplay and dry friction;
 - :func:`regress`: the FMU against reference results;
 - :func:`build_fmu`, :func:`default_fmu`: the FMU itself.
+
+Errors (:mod:`.errors`, beyond the ``ValueError`` of bad input):
+:class:`ParameterError`, :class:`StepError`, :class:`FmuError`,
+:class:`FmuFileError`, :class:`WorkerDied`, :class:`StoreInUse`,
+:class:`UsageError`. The defaults the functions and the commands share are
+in :mod:`.defaults`.
 
 Sub-packages by role: :mod:`.model` (the physics, standard library only, the
 code the FMU carries), :mod:`.fmi` (build, driver), :mod:`.analysis` (arrays
@@ -50,6 +57,8 @@ _API = {
     "write_record": "records",
     "build_fmu": "fmi.build",
     "default_fmu": "fmi.default_fmu",
+    **{name: "errors" for name in ("ParameterError", "StepError", "FmuError", "FmuFileError", "WorkerDied",
+                                   "StoreInUse", "UsageError")},
 }
 # The names under which the defining modules spell them.
 _DEFINED_AS = {"build_fmu": "build"}

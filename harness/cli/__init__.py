@@ -17,10 +17,6 @@ import sys
 COMMAND_MODULES = ("experiments", "regress", "studies", "shimmy", "identify", "diagnose", "build")
 
 
-class UsageError(ValueError):
-    """A mistake in what the user asked for; reported in one line, exit code 2."""
-
-
 class _Parser(argparse.ArgumentParser):
     """argparse with its errors in one line (argparse prints the usage first)."""
 
@@ -92,7 +88,7 @@ def main(argv=None):
 
 def _run(args):
     """``args.func(args)``; its errors as one line on stderr and exit code 2."""
-    from ..fmi.driver import FmuError
+    from ..errors import FmuError
 
     try:
         return args.func(args)
