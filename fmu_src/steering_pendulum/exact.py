@@ -354,6 +354,48 @@ def run_held(m, generator, alpha_start, alpha_dot_start, times, moments, alpha):
     return len(times)
 
 
+def run_pieces(m, omega, alpha_start, alpha_dot_start, times, amplitudes, phases, offsets, alpha):
+    """Drive the solver by a moment given per step as a sine and a constant.
+
+    From ``times[i]`` to ``times[i + 1]`` the moment is ``amplitudes[i] *
+    sin(omega * t + phases[i]) + offsets[i]``: a continuous input between
+    its samples (each piece matched to a curve through them, see
+    ``phaseplane.identification.input_model``), solved as exactly as the
+    generator's sine; amplitudes of 0 give the held input of
+    :func:`run_held`. The energies are not carried.
+
+    Parameters
+    ----------
+    m : Model
+    omega : float
+        Angular frequency of every piece's sine, rad/s.
+    alpha_start, alpha_dot_start : float
+        State at ``times[0]``, rad and rad/s.
+    times : sequence of float
+        Sample times, s, increasing.
+    amplitudes, phases, offsets : sequence of float
+        Each step's sine amplitude (N.m), phase (rad) and constant (N.m); the last entries are not used.
+    alpha : mutable sequence of float
+        Receives the angle (rad) at every sample time.
+
+    Returns
+    -------
+    int
+        The number of samples written: ``len(times)``, or fewer if a step
+        met more than MAX_EVENTS events.
+    """
+    state = anchor(m, (amplitudes[0], omega, phases[0], 0.0, offsets[0]), times[0], alpha_start, alpha_dot_start,
+                   (0.0, 0.0, 0.0), DECIDE)
+    alpha[0] = kinematics(state)[0]
+    for i in range(1, len(times)):
+        state = set_excitation(m, state, (amplitudes[i - 1], omega, phases[i - 1], 0.0, offsets[i - 1]), False)
+        state, done = advance(m, state, times[i], False)
+        if not done:
+            return i
+        alpha[i] = kinematics(state)[0]
+    return len(times)
+
+
 class ExactSolver:
     """Event-driven exact solver; see the module docstring.
 

@@ -57,7 +57,8 @@ from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
 from ..model.model import StepError
 from .compiled import solver
-from .estimate import PROGRESS_DELAY, dominant_frequency_share, fitted_angle, identify, noise_sigma
+from ..analysis.noise_model import estimate_noise
+from .estimate import PROGRESS_DELAY, dominant_frequency_share, fitted_angle, identify
 
 # The nested models: the parameters each holds at zero, and the effects each has.
 MODELS = {"linear": {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}, "freeplay": {"M_TK0": 0.0, "M_TS0": 0.0},
@@ -179,7 +180,7 @@ def _fit_models(t, M, alpha, seed, workers, bar):
     with _fit_pool((t, M, alpha, seed), workers) as fit:
         fits = dict(zip(MODELS, fit([(name, {}) for name in MODELS])))
         bar.update(len(MODELS))
-        gain = _REFIT_GAIN * noise_sigma(alpha) ** 2
+        gain = _REFIT_GAIN * estimate_noise(t, alpha).sigma ** 2
         for _ in range(_CONSISTENCY_ROUNDS):
             tasks = []
             for name, fixed in MODELS.items():
@@ -258,7 +259,7 @@ def _calls(t, M, alpha, fits, growth, horizon):
     s2 = ssr["both"] / max(n - _FREE["both"], 1)
     angles = {name: fitted_angle(fit, t, M) for name, fit in fits.items()}
     best = _best(fits)
-    sigma = noise_sigma(alpha)
+    sigma = estimate_noise(t, alpha).sigma
     scales = {"angle": _amplitude(angles[best]), "moment": _amplitude(M)}
     motion = math.sqrt(max(float(np.var(alpha)) - sigma * sigma, 0.0))
     responds = motion > RESPONSE_SIGMAS * sigma

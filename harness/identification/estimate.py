@@ -24,7 +24,7 @@ Stages
    the optimum until the 95 % likelihood-ratio region is left; the estimate
    is the profile's best point.
 
-The simulator is :func:`phaseplane.identification.simulator.simulate_record`:
+The simulator is :func:`phaseplane.identification.simulator.simulate_input`:
 the FMU's own exact (event-located) solver, compiled with numba: no velocity
 window, so finite differences of the output are clean.
 
@@ -44,17 +44,24 @@ influence on the angle is negligible is reported with no interval
 
 import contextlib
 import math
-import multiprocessing
 import sys
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import optimize, signal, stats
 
-from .. import _validate
+from ..analysis.artefacts import prepare_record
+from ..analysis.noise_model import NoiseModel
+from ..model.luz_tar import luz
 from ..model.model import StepError
+from ..process_pool import ProcessPool
 from .compiled import solver
-from .simulator import PARAMETER_NAMES, simulate_record
+from .input_model import InputModel, dominant_frequency_share, input_model
+from .simulator import PARAMETER_NAMES, simulate_input
+
+__all__ = ["FitOptions", "FitRecord", "dominant_frequency_share", "fitted_angle", "identify", "identify_record",
+           "prepare_fit_record"]
 
 STATE_NAMES = ("alpha_start", "alpha_dot_start")
 # The optimizer's variables: M_TS0 is replaced by delta = M_TS0 - M_TK0 >= 0.
@@ -66,11 +73,15 @@ NO_INFLUENCE = 1e-3
 CORRELATION_LIMIT = 0.99
 # Seconds before a progress bar appears: short runs show none.
 PROGRESS_DELAY = 1.0
-# Relative finite-difference step of the Jacobian. The input is held over each
-# sample step, so a breakaway (|M_net| > M_TS0) or a stick happens at a step
-# boundary: the angle is a staircase in M_TS0 (and has small jumps in the
-# others). A step of 1 % spans many stairs and gives the mean slope; a tiny
-# one sees a zero or an infinite derivative.
+# Samples a record needs (after its damaged rows are left out).
+MIN_SAMPLES = 20
+# Wall time (s) a fit may take by default: a stage still running then stops with its best point.
+TIME_LIMIT = 600.0
+# Relative finite-difference step of the Jacobian. With a held input a breakaway
+# (|M_net| > M_TS0) or a stick happens at a step boundary: the angle is a
+# staircase in M_TS0 (and has small jumps in the others). A step of 1 % spans
+# many stairs and gives the mean slope; a tiny one sees a zero or an infinite
+# derivative. A continuous input has no stairs, and 1 % is still far above rounding.
 _FD_STEP = 1e-2
 # Windows (s) of the equation-error guess: the smoothing that gives sgn(a')
 # and luz(a), and the modulating function that averages the noise.
@@ -79,14 +90,92 @@ _J_RANGE = 30.0
 _MODULATING_WINDOW = 0.3
 
 
-def _luz(x, a):
-    """Vectorised dead zone luz(x, a) (fmu_src/README.md, Equations)."""
-    return np.sign(x) * np.maximum(np.abs(x) - a, 0.0)
+# --- the record ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FitRecord:
+    """A record prepared for fitting (:func:`prepare_fit_record`): what every fit of it shares.
+
+    Attributes
+    ----------
+    t, M, alpha : numpy.ndarray
+        The samples fitted: s, N.m (as measured), rad.
+    input : InputModel
+        The moment between the samples.
+    noise : NoiseModel
+        The noise of the angle: the residuals are whitened by it.
+    gaps : tuple of phaseplane.analysis.artefacts.Gap
+        Rows missing in the part fitted (the simulation runs through them).
+    warnings : tuple of str
+        What the preparation left out or restricted, in words.
+    """
+
+    t: np.ndarray = field(repr=False)
+    M: np.ndarray = field(repr=False)
+    alpha: np.ndarray = field(repr=False)
+    input: InputModel
+    noise: NoiseModel
+    gaps: tuple = ()
+    warnings: tuple = ()
+
+    def head(self, samples):
+        """The record of the first ``samples`` samples."""
+        end = self.t[samples - 1]
+        return FitRecord(self.t[:samples], self.M[:samples], self.alpha[:samples], self.input.head(samples),
+                         self.noise, tuple(g for g in self.gaps if g.start < end), self.warnings)
+
+    def describe(self):
+        """JSON-able: ``samples``, ``span_s``, ``gaps`` (start, length, s), ``noise`` and ``input``."""
+        return {"samples": int(self.t.size), "span_s": float(self.t[-1] - self.t[0]),
+                "gaps": [g.as_dict() for g in self.gaps], "noise": self.noise.as_dict(),
+                "input": self.input.describe()}
+
+
+def prepare_fit_record(t, M, alpha, held=False):
+    """A record of moment and angle checked and prepared for fitting.
+
+    :func:`phaseplane.analysis.artefacts.prepare_record` refuses what cannot
+    be read (one line), leaves out values that are not finite and outliers,
+    finds the gaps and the noise; the input model (:func:`.input_model.input_model`)
+    then says what the moment does between the samples. Where it cannot say
+    it inside a gap, the fit keeps the longest stretch without one.
+
+    Parameters
+    ----------
+    t, M, alpha : array_like
+        Sample times (s), moment M_w (N.m), angle (rad).
+    held : bool
+        The moment was held over each sample step (a record of an FMU run), not sampled from a continuous one.
+
+    Returns
+    -------
+    FitRecord
+
+    Raises
+    ------
+    ValueError
+        In one line, for a record that cannot be fitted (see ``prepare_record``).
+    """
+    measured = prepare_record(t, {"M_w": M, "alpha": alpha}, min_samples=MIN_SAMPLES, may_be_constant=("M_w",))
+    t, M, alpha = measured.t, measured.columns["M_w"], measured.columns["alpha"]
+    warnings, gaps = list(measured.warnings), measured.gaps
+    model = input_model(t, M, held=held, gaps=gaps, noise=measured.noise["M_w"])
+    if gaps and not model.spans_gaps:
+        edges = [0] + [int(np.searchsorted(t, g.start, side="right")) for g in gaps] + [t.size]
+        first, last = max(zip(edges[:-1], edges[1:]), key=lambda pair: pair[1] - pair[0])
+        if last - first < MIN_SAMPLES:
+            raise ValueError(f"the longest stretch of the record without a gap has {last - first} samples; a fit "
+                             f"needs at least {MIN_SAMPLES}")
+        warnings.append(f"the moment is not periodic, so not known inside the gaps: only the longest stretch "
+                        f"without one, t = {t[first]:.6g} to {t[last - 1]:.6g} s, is fitted")
+        t, M, alpha, gaps = t[first:last], M[first:last], alpha[first:last], ()
+        model = input_model(t, M, held=held, noise=measured.noise["M_w"])
+    return FitRecord(t, M, alpha, model, measured.noise["alpha"], tuple(gaps), tuple(warnings))
 
 
 # --- stage 1: equation error -----------------------------------------------------
 
-def equation_error_guess(t, M, alpha, fixed):
+def equation_error_guess(record, fixed):
     """First guess of every free variable, without simulating.
 
     The equation of motion ``J*a'' + mu*a' + k*luz(a, alpha_0) +
@@ -101,12 +190,12 @@ def equation_error_guess(t, M, alpha, fixed):
     unmasked sticking only errs by the friction moment (at most M_TS0) where
     a' = a'' = 0. delta comes from the median net moment ``|M_w - k*luz(a,
     alpha_0)|`` where |a'| is within three noise deviations of 0. Values are
-    clipped to the physical domain.
+    clipped to the physical domain. The samples are taken as evenly spaced
+    (a gap only blurs the guess).
 
     Parameters
     ----------
-    t, M, alpha : numpy.ndarray
-        The record: s, N.m, rad.
+    record : FitRecord
     fixed : dict
         Fixed values by name (parameters or initial state).
 
@@ -115,10 +204,11 @@ def equation_error_guess(t, M, alpha, fixed):
     dict
         A value for every name of ``_VARIABLES``.
     """
+    t, M, alpha = record.t, record.input.moment, record.alpha
     dt = float(np.median(np.diff(t)))
     detect = _smoother(_DETECT_WINDOW / dt, alpha.size)
     a, v = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(2))
-    v_noise = noise_sigma(alpha) * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
+    v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
     kernels = _modulating_kernels(min(_MODULATING_WINDOW / dt, alpha.size / 2), dt)
 
     def smooth(x, kernel=0):
@@ -128,7 +218,7 @@ def equation_error_guess(t, M, alpha, fixed):
     scan = [fixed["alpha_0"]] if "alpha_0" in fixed else np.linspace(0.0, float(np.max(np.abs(a))), 41)
     best = None
     for alpha_0 in scan:
-        columns = {"J": a_ddot, "mu": a_dot, "k": smooth(_luz(a, alpha_0)), "M_TK0": friction}
+        columns = {"J": a_ddot, "mu": a_dot, "k": smooth(luz(a, alpha_0)), "M_TK0": friction}
         values, cost = _linear_fit(columns, moment, fixed)
         if best is None or cost < best[1]:
             best = ({**values, "alpha_0": float(alpha_0)}, cost)
@@ -139,7 +229,7 @@ def equation_error_guess(t, M, alpha, fixed):
     # exact solver's cost grows with it (a single-frequency record leaves J free to go to 0).
     guess["J"] = max(guess["J"], guess["k"] * (10.0 * dt / math.pi) ** 2, 1e-12)
     stuck = np.abs(v) <= 3.0 * v_noise
-    net = np.abs(M - guess["k"] * _luz(a, guess["alpha_0"]))[stuck]
+    net = np.abs(M - guess["k"] * luz(a, guess["alpha_0"]))[stuck]
     held = float(np.percentile(net, 50)) if net.size else 0.0
     guess["delta"] = max(held - guess["M_TK0"], 0.1 * guess["M_TK0"])
     guess.update(alpha_start=float(a[0]), alpha_dot_start=float(v[0]))
@@ -169,18 +259,6 @@ def _modulating_kernels(samples, dt):
     phi_1 = 4.0 * w * sin ** 3 * cos
     phi_2 = 4.0 * w * w * (3.0 * sin ** 2 * cos ** 2 - sin ** 4)
     return [k * dt for k in (phi, phi_1, phi_2)]
-
-
-def noise_sigma(alpha):
-    """Standard deviation (rad) of white noise on a smooth record, from its third differences.
-
-    The third difference of white noise of deviation sigma has deviation
-    ``sqrt(20)*sigma``, while a finely sampled signal adds only about
-    ``a'''*dt^3``; the median absolute deviation makes it robust to the
-    jumps in a'' at stick-slip events.
-    """
-    d3 = np.diff(alpha, 3)
-    return float(1.4826 * np.median(np.abs(d3 - np.median(d3)))) / math.sqrt(20.0)
 
 
 def _linear_fit(columns, rhs, fixed):
@@ -228,12 +306,12 @@ def _scales(guess, M, alpha):
 # --- the output-error problem ----------------------------------------------------
 
 class _Problem:
-    """Simulated angle and output error as functions of the free variables.
+    """Simulated angle and whitened output error as functions of the free variables.
 
     Parameters
     ----------
-    t, M, alpha : numpy.ndarray
-        The record (or the part of it being fitted): s, N.m, rad.
+    record : FitRecord
+        The record (or the part of it being fitted).
     base : dict
         A value for every name of ``_VARIABLES``: used for those not free.
     free : sequence of str
@@ -242,9 +320,13 @@ class _Problem:
         A fixed M_TS0 (N.m); None when it is ``M_TK0 + delta``.
     """
 
-    def __init__(self, t, M, alpha, base, free, M_TS0=None):
-        self.t, self.M, self.alpha = t, M, alpha
+    def __init__(self, record, base, free, M_TS0=None):
+        self.record = record
         self.base, self.free, self.M_TS0 = dict(base), tuple(free), M_TS0
+
+    def with_base(self, base):
+        """The same problem from other values of the variables not free."""
+        return _Problem(self.record, base, self.free, self.M_TS0)
 
     def values(self, x):
         """All variables, ``x`` placed in the free ones."""
@@ -258,41 +340,38 @@ class _Problem:
         return params
 
     def angle(self, x):
-        """Simulated alpha (rad) at the record times."""
+        """Simulated alpha (rad) at the record's samples."""
         v = self.values(x)
-        return simulate_record(self.parameters(x), self.t, self.M, v["alpha_start"], v["alpha_dot_start"])
+        return simulate_input(self.parameters(x), self.record.input, v["alpha_start"], v["alpha_dot_start"])
+
+    def residual(self, x):
+        """The output error whitened by the angle's noise model (rad); None where the model cannot be stepped."""
+        try:
+            error = self.angle(x) - self.record.alpha
+        except StepError:  # Zeno-like chatter of an absurd candidate
+            return None
+        return self.record.noise.whiten(error, self.record.t)
 
     def cost(self, x):
-        """Sum of squared output errors, rad^2 (huge where the model cannot be stepped)."""
-
-        try:
-            error = self.angle(x) - self.alpha
-        except StepError:  # Zeno-like chatter of an absurd candidate: rank it last
-            return 1e100
-        return float(error @ error)
+        """Sum of squared whitened output errors, rad^2 (huge where the model cannot be stepped)."""
+        r = self.residual(x)
+        return 1e100 if r is None else float(r @ r)
 
 
-_WORKER_PROBLEM = None
+def _cost(problem, x):
+    return problem.cost(x)
 
 
-def _init_worker(problem):
-    global _WORKER_PROBLEM
-    _WORKER_PROBLEM = problem
+def _residual(problem, x):
+    return problem.residual(x)
 
 
-def _worker_cost(x):
-    return _WORKER_PROBLEM.cost(x)
-
-
-def _worker_angle(x):
-    return _WORKER_PROBLEM.angle(x)
-
-
-_WORKER_FUNCTIONS = {"cost": _worker_cost, "angle": _worker_angle}
+class _OutOfTime(Exception):
+    """The fit's wall time is over (caught by each stage, which then gives its best point)."""
 
 
 class _Runs:
-    """Where the simulations run (``workers`` processes, or here) and the bar that counts them.
+    """Where the simulations run (``workers`` processes, or here), the bar that counts them, the wall-time bound.
 
     Parameters
     ----------
@@ -300,10 +379,14 @@ class _Runs:
         Processes; <= 1 runs everything in this one.
     bar : tqdm.tqdm
         The progress bar (disabled when no progress is wanted).
+    deadline : float
+        ``time.perf_counter()`` after which no new batch of simulations starts.
     """
 
-    def __init__(self, workers, bar):
-        self.workers, self.bar = workers, bar
+    def __init__(self, workers, bar, deadline):
+        self.workers, self.bar, self.deadline = workers, bar, deadline
+        self._pool, self._grace = None, False
+        self.out_of_time = False
 
     def stage(self, name):
         """Name the stage on the bar."""
@@ -311,20 +394,38 @@ class _Runs:
 
     @contextlib.contextmanager
     def on(self, problem):
-        """``run(method, points)``: ``problem.cost`` or ``problem.angle`` at each point, as a list."""
-        if self.workers <= 1:
-            def run(method, points):
-                out = [getattr(problem, method)(x) for x in points]
-                self.bar.update(len(out))
-                return out
-            yield run
-            return
-        with multiprocessing.Pool(self.workers, _init_worker, (problem,)) as pool:
-            def run(method, points):
-                out = pool.map(_WORKER_FUNCTIONS[method], points)
-                self.bar.update(len(out))
-                return out
-            yield run
+        """Run the simulations of ``problem`` (:meth:`costs`, :meth:`residuals`) until the block ends."""
+        with ProcessPool(self.workers if self.workers > 1 else 0, payload=problem) as pool:
+            previous, self._pool = self._pool, pool
+            try:
+                yield self
+            finally:
+                self._pool = previous
+
+    @contextlib.contextmanager
+    def grace(self):
+        """Simulations allowed past the deadline (the few a stage needs to report its best point)."""
+        self._grace = True
+        try:
+            yield
+        finally:
+            self._grace = False
+
+    def _map(self, function, points):
+        if not self._grace and time.perf_counter() > self.deadline:
+            self.out_of_time = True
+            raise _OutOfTime
+        out = self._pool.map(function, list(points))
+        self.bar.update(len(out))
+        return out
+
+    def costs(self, points):
+        """The problem's cost at each point, as a list."""
+        return self._map(_cost, points)
+
+    def residuals(self, points):
+        """The problem's whitened residual (or None) at each point, as a list."""
+        return self._map(_residual, points)
 
 
 # --- stage 2: global -------------------------------------------------------------
@@ -335,19 +436,38 @@ def _global_stage(problem, scales, iterations, popsize, seed, runs):
     box = [(x / 3.0, 3.0 * x) if name in ("J", "k") else (0.0, 3.0 * scales[name])
            for name, x in zip(problem.free, x0)]
     x0 = np.clip(x0, [lo for lo, _ in box], [hi for _, hi in box])
-    with runs.on(problem) as run:
-        # Each generation is evaluated by run (the function scipy hands over is problem.cost).
-        result = optimize.differential_evolution(
-            problem.cost, box, maxiter=iterations, popsize=popsize, tol=1e-6, polish=False,
-            init="latinhypercube", x0=x0, seed=np.random.default_rng(seed), updating="deferred",
-            workers=lambda _, points: run("cost", list(points)))
+    best = {"x": x0, "cost": math.inf, "evaluations": 0}
+
+    def evaluate(_, points):
+        points = list(points)
+        costs = runs.costs(points)
+        best["evaluations"] += len(points)
+        i = int(np.argmin(costs))
+        if costs[i] < best["cost"]:
+            best.update(x=np.array(points[i]), cost=costs[i])
+        return costs
+
+    with runs.on(problem):
+        try:
+            # Each generation is evaluated by evaluate (the function scipy hands over is problem.cost).
+            result = optimize.differential_evolution(
+                problem.cost, box, maxiter=iterations, popsize=popsize, tol=1e-6, polish=False,
+                init="latinhypercube", x0=x0, seed=np.random.default_rng(seed), updating="deferred",
+                workers=evaluate)
+        except _OutOfTime:
+            return best["x"], best["evaluations"]
     return result.x, int(result.nfev)
 
 
 # --- stage 3: local --------------------------------------------------------------
 
 def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
-    """Bounded least squares of the record's output error (``tolerance``: scipy's ftol, xtol, gtol); scipy's result."""
+    """Bounded least squares of the record's whitened output error (``tolerance``: scipy's ftol, xtol, gtol).
+
+    Returns scipy's result, with ``converged`` (a status of 1 to 4) and
+    ``timed_out``: stopped by the wall-time bound at the best point found
+    (``status`` 0, as for the evaluation bound).
+    """
     free = problem.free
     x0 = np.array([problem.base[name] for name in free])
     # J within a factor _J_RANGE of the guess: where the record does not pin J down (one forcing
@@ -357,22 +477,45 @@ def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
     upper = np.array([scales["J"] * _J_RANGE if name == "J" else np.inf for name in free])
     x0 = np.maximum(x0, lower + 1e-9 * np.array([scales[name] for name in free]))
     typical = np.array([scales[name] for name in free])
-    last = {}
+    failed = None  # the residual given where the model cannot be stepped: far worse than any
+    last, best = {}, {"cost": math.inf, "evaluations": 0}
 
-    with runs.on(problem) as run:
-        def residual(x):
-            last["x"], last["angle"] = x.copy(), run("angle", [x])[0]
-            return last["angle"] - problem.alpha
+    def residual(x):
+        nonlocal failed
+        r = runs.residuals([x])[0]
+        best["evaluations"] += 1
+        if r is None:
+            if failed is None:
+                failed = np.full(problem.record.alpha.size, 1e3 * max(float(np.ptp(problem.record.alpha)), 1e-12))
+            r = failed
+        last["x"], last["r"] = x.copy(), r
+        cost = float(r @ r)
+        if cost < best["cost"]:
+            best.update(x=x.copy(), r=r, cost=cost)
+        return r
 
-        def jacobian(x):
-            f0 = last["angle"] if np.array_equal(last.get("x"), x) else run("angle", [x])[0]
-            steps = _FD_STEP * np.maximum(np.abs(x), typical)
-            points = [x + h * e for h, e in zip(steps, np.eye(x.size))]
-            return np.column_stack([(a - f0) / h for a, h in zip(run("angle", points), steps)])
+    def jacobian(x):
+        f0 = last["r"] if np.array_equal(last.get("x"), x) else residual(x)
+        steps = _FD_STEP * np.maximum(np.abs(x), typical)
+        points = [x + h * e for h, e in zip(steps, np.eye(x.size))]
+        columns = [np.zeros_like(f0) if r is None else (r - f0) / h for r, h in zip(runs.residuals(points), steps)]
+        best["jacobian"] = (x.copy(), np.column_stack(columns))
+        return best["jacobian"][1]
 
-        return optimize.least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method="trf",
-                                      x_scale="jac", ftol=tolerance, xtol=tolerance, gtol=tolerance,
-                                      max_nfev=max_evaluations)
+    with runs.on(problem):
+        try:
+            fit = optimize.least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method="trf",
+                                         x_scale="jac", ftol=tolerance, xtol=tolerance, gtol=tolerance,
+                                         max_nfev=max_evaluations)
+        except _OutOfTime:
+            with runs.grace():  # the best point and its Jacobian (at the start, if nothing ran before)
+                jac = jacobian(best["x"] if "x" in best else x0)
+            fit = optimize.OptimizeResult(x=best["x"], fun=best["r"], jac=jac, nfev=best["evaluations"],
+                                          njev=1, status=0, message="stopped at the wall-time bound")
+            fit.converged, fit.timed_out = False, True
+            return fit
+    fit.converged, fit.timed_out = bool(fit.status > 0), False
+    return fit
 
 
 # --- uncertainty -----------------------------------------------------------------
@@ -414,14 +557,15 @@ def _scan_delta(problem, scale, runs):
 
     With the input held over each sample step, a breakaway can only happen
     at a step boundary: the output error is a staircase in delta, whose
-    finite-difference slope is 0 or huge, so least squares cannot move it.
-    The search evaluates a grid over ``[0, max(3*scale, 2*delta)]``, then a
-    finer one between the best point's neighbours, and returns the middle of
-    the lowest plateau.
+    finite-difference slope is 0 or huge, so least squares cannot move it
+    (with a continuous input it is smooth but still ragged where a stick
+    phase appears or vanishes). The search evaluates a grid over ``[0,
+    max(3*scale, 2*delta)]``, then a finer one between the best point's
+    neighbours, and returns the middle of the lowest plateau.
     """
-    with runs.on(problem) as run:
+    with runs.on(problem):
         def costs(grid):
-            return np.array(run("cost", [np.array([d]) for d in grid]))
+            return np.array(runs.costs([np.array([d]) for d in grid]))
 
         grid = np.linspace(0.0, max(3.0 * scale, 2.0 * problem.base["delta"]), 25)
         best = int(np.argmin(costs(grid)))
@@ -461,7 +605,7 @@ def _profile_delta(problem, fit, scales, runs):
     list of (problem, fit)
         Sorted by delta, the optimum included.
     """
-    limit = _limit(_ssr(fit), problem.alpha.size, fit.x.size + 1)
+    limit = _limit(_ssr(fit), problem.record.alpha.size, fit.x.size + 1)
     centre, step = problem.base["delta"], 0.15 * scales["delta"]
     points = [(problem, fit)]
     for direction in (-1.0, 1.0):
@@ -469,11 +613,13 @@ def _profile_delta(problem, fit, scales, runs):
         for offset in _PROFILE_OFFSETS:
             delta = max(centre + direction * step * offset, 0.0)
             start = {**previous[0].values(previous[1].x), "delta": delta}
-            here = _Problem(problem.t, problem.M, problem.alpha, start, problem.free, problem.M_TS0)
+            here = problem.with_base(start)
             previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, runs, _PROFILE_TOLERANCE))
             points.append(previous)
-            if _ssr(previous[1]) > limit or delta == 0.0:
+            if _ssr(previous[1]) > limit or delta == 0.0 or runs.out_of_time:
                 break
+        if runs.out_of_time:
+            break
     return sorted(points, key=lambda point: point[0].base["delta"])
 
 
@@ -530,26 +676,15 @@ def _lag1(r):
     return float(r[1:] @ r[:-1]) / denominator if denominator > 0.0 else 0.0
 
 
-def dominant_frequency_share(t, M):
-    """Share of the input's power (its mean removed) within 3 bins of its strongest line, and that line (rad/s)."""
-    m = M - M.mean()
-    power = np.abs(np.fft.rfft(m * np.hanning(m.size))) ** 2
-    total = float(power.sum())
-    if total == 0.0:
-        return 0.0, 0.0
-    peak = int(np.argmax(power))
-    share = float(power[max(peak - 3, 0):peak + 4].sum()) / total
-    return share, 2.0 * math.pi * peak / (m.size * float(np.median(np.diff(t))))
-
-
 # --- warnings --------------------------------------------------------------------
 
-def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
+def _warnings(names, values, ci, matrix, influential, fitted, M, residual):
     """Plain-language warnings where the record does not determine a parameter.
 
     ``names``, ``ci`` and ``matrix`` are those of the estimated quantities,
     ``values`` all parameter and state values, ``fitted`` the simulated angle
-    (rad) and ``residual`` its difference from the record.
+    (rad), ``M`` the record (the input model's moment at its samples, N.m)
+    and ``residual`` the whitened output error.
     """
     out = []
     a_max = float(np.max(np.abs(fitted)))
@@ -575,18 +710,55 @@ def _warnings(names, values, ci, matrix, influential, fitted, t, M, residual):
         out.append("the input is zero (free vibration): only ratios to J are determined, fix one "
                    "parameter (e.g. --fix J=VALUE)")
     else:
-        share, line = dominant_frequency_share(t, M)
+        share, line = dominant_frequency_share(t=np.arange(M.size, dtype=float), M=M)
         if share > 0.95 and {"J", "k"} <= set(names):
-            out.append(f"the input has a single frequency ({line:.3g} rad/s, {100 * share:.0f} % of its "
-                       f"power): J and k are separated only by transients and harmonics")
+            out.append(f"the input has a single frequency ({100 * share:.0f} % of its power in one line): "
+                       f"J and k are separated only by transients and harmonics")
     rho = _lag1(residual)
     if abs(rho) > max(0.1, 4.0 / math.sqrt(residual.size)):
-        out.append(f"the residual is not white (lag-1 autocorrelation {rho:.2f}): the model misses part "
-                   f"of the record, or the noise is coloured; the intervals are then too narrow")
+        out.append(f"the residual (whitened by the noise model) is not white (lag-1 autocorrelation {rho:.2f}): "
+                   f"the model misses part of the record; the intervals are then too narrow")
     return out
 
 
 # --- the whole identification ----------------------------------------------------
+
+@dataclass(frozen=True)
+class FitOptions:
+    """How :func:`identify_record` fits (see :func:`identify` for each).
+
+    Attributes
+    ----------
+    seed : int
+    global_iterations, global_popsize : int
+    global_window : float
+        s.
+    local_evaluations : int
+    tolerance : float
+    profile : bool
+    time_limit : float
+        s of wall time.
+    """
+
+    seed: int = 0
+    global_iterations: int = 12
+    global_popsize: int = 6
+    global_window: float = 2.0
+    local_evaluations: int = 100
+    tolerance: float = 1e-10
+    profile: bool = True
+    time_limit: float = TIME_LIMIT
+
+    def __post_init__(self):
+        for name in ("global_iterations", "global_popsize", "local_evaluations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < (name != "global_iterations"):
+                raise ValueError(f"{name} must be a whole number >= {int(name != 'global_iterations')}, got {value!r}")
+        for name in ("global_window", "tolerance", "time_limit"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
 
 def _check_names(values, use):
     """Values by FMU name as floats; ValueError for a name identify does not estimate (``use``: "fix", "start")."""
@@ -598,15 +770,18 @@ def _check_names(values, use):
 
 
 def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, global_popsize=6,
-             global_window=2.0, local_evaluations=100, tolerance=1e-10, profile=True, workers=1, progress=False):
+             global_window=2.0, local_evaluations=100, tolerance=1e-10, profile=True, workers=1, progress=False,
+             held=False, time_limit=TIME_LIMIT):
     """Estimate the model's parameters from a record of moment and angle.
 
     Parameters
     ----------
     t : array_like
-        Sample times, s, strictly increasing.
+        Sample times, s, increasing (rows with values that are not finite,
+        and outliers, are left out and said in the warnings).
     M : array_like
-        Moment M_w applied to the wheel, N.m (held over each sample step).
+        Moment M_w applied to the wheel, N.m: samples of a continuous moment
+        (see :mod:`.input_model`), or held over each sample step with ``held``.
     alpha : array_like
         Measured angle, rad.
     fixed : dict, optional
@@ -625,7 +800,7 @@ def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, 
     global_window : float
         Length (s) of the record's beginning the global stage fits.
     local_evaluations : int
-        Most simulations of the whole record the local stage's steps may take
+        Most simulations of the whole record each least-squares fit may take
         (Jacobians not counted).
     tolerance : float
         Relative tolerance of the local stage's least squares (scipy's ftol,
@@ -638,6 +813,12 @@ def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, 
         Processes for the global stage and the Jacobian columns.
     progress : bool
         Show a progress bar (stage, simulations run) on stderr.
+    held : bool
+        The record's moment was held over each sample step (a record of an
+        FMU run, the FMI rule), not sampled from a continuous moment.
+    time_limit : float
+        Wall time (s) after which no stage starts another batch of
+        simulations: the fit stops at its best point, ``converged`` False.
 
     Returns
     -------
@@ -647,85 +828,141 @@ def identify(t, M, alpha, fixed=None, start=None, seed=0, global_iterations=12, 
         influence)}, ``initial_state`` {``estimates``, ``ci95``},
         ``correlation`` {``names``, ``matrix`` (None where undefined; M_TS0,
         profiled, has none)}, ``residual_rms`` (rad), ``residual`` {``rms``,
-        ``mean``, ``std``, ``lag1_autocorrelation``, ``samples``},
+        ``mean``, ``std`` (of the whitened residual), ``lag1_autocorrelation``
+        (whitened), ``samples``, ``effective_samples`` (independent samples
+        the noise model counts)}, ``chi2`` (the whitened sum of squares over
+        the noise variance: about ``samples`` at the true parameters),
+        ``converged`` (every least-squares fit converged, no bound hit),
+        ``record`` (samples, span, gaps, the angle's ``noise`` and the
+        ``input`` model: see :meth:`FitRecord.describe`),
         ``profile`` {``M_TS0``, ``chi2`` (sum of squares above the best, in
         s^2)} or None when M_TS0 is fixed, ``fixed``, ``warnings`` (list of
         str), ``method``, ``stages`` (the guesses, evaluations and seconds
         of each stage) and ``wall_s`` (the seconds it took).
+
+    Raises
+    ------
+    ValueError
+        In one line, for a record that cannot be fitted or a bad option.
+    """
+    options = FitOptions(seed=seed, global_iterations=global_iterations, global_popsize=global_popsize,
+                         global_window=global_window, local_evaluations=local_evaluations, tolerance=tolerance,
+                         profile=profile, time_limit=time_limit)
+    started = time.perf_counter()
+    record = prepare_fit_record(t, M, alpha, held=held)
+    return identify_record(record, fixed, start, options, workers=workers, progress=progress, started=started)
+
+
+def identify_record(record, fixed=None, start=None, options=FitOptions(), workers=1, progress=False, started=None):
+    """:func:`identify` on a record already prepared (:func:`prepare_fit_record`): for several fits of one record.
+
+    Parameters
+    ----------
+    record : FitRecord
+    fixed, start : dict, optional
+        As for :func:`identify`.
+    options : FitOptions
+    workers : int
+    progress : bool
+    started : float, optional
+        ``time.perf_counter()`` the wall time and its bound count from (default: now).
+
+    Returns
+    -------
+    dict
+        As :func:`identify`.
     """
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
-    t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
     fixed = _check_names(fixed or {}, "fix")
     start = _check_names(start or {}, "start from")
-    started = time.perf_counter()
+    started = time.perf_counter() if started is None else started
     solver()  # compiled (or loaded) here, before any worker is forked
     # The matrices are small (samples x parameters): BLAS threads only contend, with the workers and
     # with each other, and slowed the linear algebra tenfold on a busy machine.
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(file=sys.stderr, disable=not progress, unit="run", delay=PROGRESS_DELAY) as bar:
-        report = _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
-                           local_evaluations, tolerance, profile, _Runs(workers, bar))
+        runs = _Runs(workers, bar, started + options.time_limit)
+        report = _estimate(record, fixed, start, options, runs)
     report["wall_s"] = time.perf_counter() - started
     return report
 
 
-def _estimate(t, M, alpha, fixed, start, seed, global_iterations, global_popsize, global_window,
-              local_evaluations, tolerance, profile, runs):
-    """The stages of :func:`identify` (see the module docstring) on a validated record."""
+def _free_variables(fixed):
+    """The optimizer's free variables given the fixed values (delta free unless M_TS0 is fixed)."""
+    return [name for name in _VARIABLES
+            if (name == "delta" and "M_TS0" not in fixed) or (name != "delta" and name not in fixed)]
+
+
+def _estimate(record, fixed, start, options, runs):
+    """The stages of :func:`identify` (see the module docstring) on a prepared record."""
     started = time.perf_counter()
+    t = record.t
     runs.stage("first guess")
-    guess = equation_error_guess(t, M, alpha, fixed)
+    guess = equation_error_guess(record, fixed)
     guess.update({name: value for name, value in _variables_of(start).items() if name in guess})
     guess.update(_variables_of(fixed))
-    scales = _scales(guess, M, alpha)
+    scales = _scales(guess, record.input.moment, record.alpha)
     M_TS0 = fixed.get("M_TS0")
-    free = [name for name in _VARIABLES
-            if (name == "delta" and "M_TS0" not in fixed) or (name != "delta" and name not in fixed)]
+    free = _free_variables(fixed)
     smooth = [name for name in free if name != "delta"]  # delta is searched on its own: _scan_delta
     if not smooth:
         raise ValueError("every parameter but M_TS0 and the initial state are fixed: free at least one of "
                          f"{', '.join(PARAMETER_NAMES[:5] + STATE_NAMES)}")
-    stages = {"guess": _Problem(t, M, alpha, guess, (), M_TS0).parameters(())}
+    stages = {"guess": _Problem(record, guess, (), M_TS0).parameters(())}
     base = guess
     model_free = [name for name in free if name not in STATE_NAMES]
-    if global_iterations > 0 and model_free:
+    if options.global_iterations > 0 and model_free:
         clock = time.perf_counter()
-        n = int(np.searchsorted(t, t[0] + global_window, side="right"))
+        n = max(int(np.searchsorted(t, t[0] + options.global_window, side="right")), min(MIN_SAMPLES, t.size))
         runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
-        window = _Problem(t[:n], M[:n], alpha[:n], guess, model_free, M_TS0)
-        x, evaluations = _global_stage(window, scales, global_iterations, global_popsize, seed, runs)
+        window = _Problem(record.head(n), guess, model_free, M_TS0)
+        x, evaluations = _global_stage(window, scales, options.global_iterations, options.global_popsize,
+                                       options.seed, runs)
         base = window.values(x)
         stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
                             "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
     clock = time.perf_counter()
     fits, scanned = [], 0
-    for n in _horizons(t, global_window):
+    for n in _horizons(t, options.global_window):
+        if runs.out_of_time and fits:
+            break
         runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
-        problem = _Problem(t[:n], M[:n], alpha[:n], base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, runs, tolerance))
+        problem = _Problem(record.head(n), base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
         base = problem.values(fits[-1].x)
-    if "delta" in free:  # then once more on the whole record, from the best delta
+    if problem.record.t.size < t.size:  # out of time before the whole record: its fit at the last point
+        problem = _Problem(record, base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, 1, runs, options.tolerance))
+    if "delta" in free and not runs.out_of_time:  # then once more on the whole record, from the best delta
         runs.stage("M_TS0 search")
-        base["delta"], scanned = _scan_delta(_Problem(t, M, alpha, base, ("delta",)), scales["delta"], runs)
+        try:
+            base["delta"], scanned = _scan_delta(_Problem(record, base, ("delta",)), scales["delta"], runs)
+        except _OutOfTime:
+            pass
         runs.stage("least squares at the best M_TS0")
-        problem = _Problem(t, M, alpha, base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, local_evaluations, runs, tolerance))
+        problem = _Problem(record, base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
     main = fits[-1]
     stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
                        "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}
     points = [(problem, main)]
-    if "delta" in free and profile:
+    if "delta" in free and options.profile and not runs.out_of_time:
         clock = time.perf_counter()
         runs.stage("M_TS0 profile")
         points = _profile_delta(problem, main, scales, runs)
         stages["profile"] = {"points": len(points), "evaluations": sum(f.nfev for _, f in points) - main.nfev,
                              "seconds": time.perf_counter() - clock}
-    report = _report(points, scales, t, M, alpha, fixed)
-    if main.status == 0:
+    report = _report(points, scales, record, fixed)
+    report["converged"] = bool(main.converged and not runs.out_of_time)
+    if runs.out_of_time:
+        report["warnings"].insert(0, f"the fit stopped at its wall-time bound of {options.time_limit:g} s before "
+                                     f"converging: the estimates are the best point found (raise time_limit)")
+    elif not main.converged:
         report["warnings"].insert(0, f"the local stage stopped after {main.nfev} evaluations before "
                                      f"converging: raise local_evaluations")
+    report["warnings"][:0] = list(record.warnings)
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
 
@@ -739,12 +976,12 @@ def _horizons(t, first):
     """
     counts, span = [], 2.0 * first
     while span < t[-1] - t[0]:
-        counts.append(int(np.searchsorted(t, t[0] + span, side="right")))
+        counts.append(max(int(np.searchsorted(t, t[0] + span, side="right")), min(MIN_SAMPLES, t.size)))
         span *= 2.0
     return [*counts, t.size]
 
 
-def _report(points, scales, t, M, alpha, fixed):
+def _report(points, scales, record, fixed):
     """The JSON-able result (see :func:`identify`) of the fits ``points``: one (problem, fit), or the delta profile."""
     problem, fit = min(points, key=lambda point: _ssr(point[1]))
     names, cov, influential, s = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
@@ -754,13 +991,17 @@ def _report(points, scales, t, M, alpha, fixed):
         corr = cov / np.outer(sd, sd)
     matrix = [[None if not np.isfinite(r) else float(r) for r in row] for row in corr.tolist()]
     profiled = len(points) > 1
-    limit = _limit(_ssr(fit), alpha.size, fit.x.size + profiled)
+    samples = record.alpha.size
+    limit = _limit(_ssr(fit), samples, fit.x.size + profiled)
     ci = _intervals(points, limit, s, scales, {n for n, ok in zip(names, influential) if ok})
     if profiled:  # M_TS0 is not in the Jacobian: its correlations are undefined
         names, influential = [*names, "M_TS0"], [*influential, ci["M_TS0"] is not None]
         matrix = [[*row, None] for row in matrix] + [[None] * len(names)]
-    residual = fit.fun
-    rms = float(np.sqrt(np.mean(residual ** 2)))
+    whitened = fit.fun
+    fitted = problem.angle(fit.x)
+    error = record.alpha - fitted
+    rms = float(np.sqrt(np.mean(error ** 2)))
+    sigma = record.noise.sigma
     report = {
         "estimates": {name: values[name] for name in PARAMETER_NAMES},
         "ci95": {name: ci.get(name) for name in PARAMETER_NAMES},
@@ -768,23 +1009,43 @@ def _report(points, scales, t, M, alpha, fixed):
                           "ci95": {name: ci.get(name) for name in STATE_NAMES}},
         "correlation": {"names": names, "matrix": matrix},
         "residual_rms": rms,
-        "residual": {"rms": rms, "mean": float(residual.mean()), "std": s,
-                     "lag1_autocorrelation": _lag1(residual), "samples": int(alpha.size)},
+        "residual": {"rms": rms, "mean": float(error.mean()), "std": s,
+                     "lag1_autocorrelation": _lag1(whitened), "samples": int(samples),
+                     "effective_samples": record.noise.effective_size(samples)},
+        "chi2": _ssr(fit) / sigma ** 2 if sigma > 0.0 else None,
+        "record": record.describe(),
         "fixed": dict(fixed),
         "profile": None if not profiled else {
             "M_TS0": [point[0].parameters(point[1].x)["M_TS0"] for point in points],
             "chi2": [(_ssr(point[1]) - _ssr(fit)) / (s * s) for point in points]},
         "method": {"simulator": "phaseplane.model.exact (the FMU's exact solver), compiled with numba",
+                   "input": record.input.kind,
                    "ci95": "linearised (s^2 (G^T G)^-1, Student t) at each point of the profile over "
                            "M_TS0 - M_TK0 inside its 95 % likelihood-ratio region, united" if profiled else
                            "linearised (s^2 (G^T G)^-1, Student t) at the optimum, M_TS0 - M_TK0 held",
                    "initial_state": "fixed" if set(STATE_NAMES) <= set(fixed) else "estimated"},
-        "warnings": _warnings(names, values, ci, matrix, influential, alpha + residual, t, M, residual),
+        "warnings": _warnings(names, values, ci, matrix, influential, fitted, record.input.moment, whitened),
     }
     return report
 
 
-def fitted_angle(report, t, M):
-    """The fitted model's angle (rad) at the record times, from a report of :func:`identify`."""
+def fitted_angle(report, t, M=None, model=None):
+    """The fitted model's angle (rad) at the record times, from a report of :func:`identify`.
+
+    Parameters
+    ----------
+    report : dict
+        Its ``estimates`` and ``initial_state``; ``record.input.kind`` says
+        whether the moment was held (default: not).
+    t, M : numpy.ndarray
+        The record's times (s) and moment (N.m); or ``t`` a :class:`FitRecord` (``M`` then not needed).
+    model : InputModel, optional
+        The input model (default: made from ``t`` and ``M`` as :func:`identify` made it).
+    """
+    if isinstance(t, FitRecord):
+        t, model = t.t, t.input
+    if model is None:
+        held = report.get("record", {}).get("input", {}).get("kind") == "held"
+        model = input_model(np.asarray(t, dtype=float), np.asarray(M, dtype=float), held=held)
     state = report["initial_state"]["estimates"]
-    return simulate_record(report["estimates"], t, M, state["alpha_start"], state["alpha_dot_start"])
+    return simulate_input(report["estimates"], model, state["alpha_start"], state["alpha_dot_start"])

@@ -26,7 +26,7 @@ def noisy_record(duration, sigma, seed=1, params=TABLE1, **design):
 
 def test_recovers_table1_within_its_own_intervals():
     t, M, alpha, _ = noisy_record(6.0, SIGMA)
-    report = identify(t, M, alpha, workers=2)
+    report = identify(t, M, alpha, workers=2, held=True)
     for name, true in TABLE1.items():
         low, high = report["ci95"][name]
         assert low <= true <= high, (name, report["estimates"][name], low, high)
@@ -48,7 +48,7 @@ def test_intervals_widen_in_proportion_to_the_noise():
     noise = np.random.default_rng(3).normal(0.0, 1.0, t.size)
     widths = []
     for sigma in (SIGMA, 4 * SIGMA):
-        report = identify(t, M, clean + sigma * noise, fixed=known, workers=1)
+        report = identify(t, M, clean + sigma * noise, fixed=known, workers=1, held=True)
         assert report["estimates"]["k"] == pytest.approx(TABLE1["k"], rel=0.05)  # the right minimum
         widths.append({n: report["ci95"][n][1] - report["ci95"][n][0] for n in ("J", "mu", "k")})
     for name in ("J", "mu", "k"):
@@ -63,7 +63,7 @@ def test_record_inside_the_freeplay_warns_that_k_and_alpha_0_are_not_identifiabl
     assert np.max(np.abs(clean)) < TABLE1["alpha_0"]  # the premise: |alpha| never leaves the dead zone
     alpha = clean + np.random.default_rng(4).normal(0.0, SIGMA, t.size)
     known = {"M_TK0": 0.2, "M_TS0": 0.25, "alpha_start": 0.0, "alpha_dot_start": 0.0}
-    report = identify(t, M, alpha, fixed=known, global_iterations=0, workers=1)
+    report = identify(t, M, alpha, fixed=known, global_iterations=0, workers=1, held=True)
     # Only k*luz(alpha, alpha_0) = 0 is determined: each of the two is flagged, whichever the fit chose.
     flagged = {w.split()[0].rstrip(":") for w in report["warnings"]
                if "not identifiable" in w or "poorly determined" in w}
@@ -78,7 +78,7 @@ def test_single_frequency_input_warns_that_J_and_k_are_not_separated():
     keep = t >= 9.0  # steady state only: the transient would tell J from k
     alpha = alpha[keep] + np.random.default_rng(2).normal(0.0, SIGMA, keep.sum())
     fixed = {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}
-    report = identify(t[keep], M[keep], alpha, fixed=fixed, global_iterations=0, workers=1)
+    report = identify(t[keep], M[keep], alpha, fixed=fixed, global_iterations=0, workers=1, held=True)
     estimates = report["estimates"]
     # What one frequency does determine: the dynamic stiffness k - J*omega^2 (87.5 N.m/rad here).
     assert estimates["k"] - 25.0 * estimates["J"] == pytest.approx(87.5, rel=0.02)
@@ -91,7 +91,7 @@ def test_progress_goes_to_stderr_and_the_wall_time_to_the_report(monkeypatch, ca
     monkeypatch.setattr(estimate, "PROGRESS_DELAY", 0.0)
     t, M, alpha, _ = noisy_record(1.0, SIGMA)
     fixed = {name: TABLE1[name] for name in ("J", "mu", "alpha_0", "M_TK0", "M_TS0")}
-    report = identify(t, M, alpha, fixed=fixed, global_iterations=0, progress=True)
+    report = identify(t, M, alpha, fixed=fixed, global_iterations=0, progress=True, held=True)
     captured = capsys.readouterr()
     assert captured.out == "" and "identify: least squares" in captured.err
     assert int(re.findall(r"(\d+)run", captured.err)[-1]) > 0  # the simulations it ran
@@ -112,7 +112,7 @@ COLUMNS = ["--time-column", "t", "--input-column", "M", "--output-column", "alph
 def test_cli_json_and_plot(record_csv, tmp_path, capsys):
     png = tmp_path / "fit.png"
     fixes = ["J=0.5", "Tlum=0.5", "alpha_0=0.01", "T_kin=0.2", "M_TS0=0.25", "alpha_start=0", "alpha_dot_start=0"]
-    code = cli.main(["identify", str(record_csv), *COLUMNS, "--fix", *fixes, "--json", "--plot", str(png),
+    code = cli.main(["identify", str(record_csv), *COLUMNS, "--held-input", "--fix", *fixes, "--json", "--plot", str(png),
                      "--global-iterations", "0", "--workers", "1"])
     assert code == 0
     report = json.loads(capsys.readouterr().out)
