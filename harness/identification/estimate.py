@@ -323,6 +323,7 @@ class _Problem:
     def __init__(self, record, base, free, M_TS0=None):
         self.record = record
         self.base, self.free, self.M_TS0 = dict(base), tuple(free), M_TS0
+        self.fastest = math.pi / float(np.median(np.diff(record.t)))  # the Nyquist rate, rad/s
 
     def with_base(self, base):
         """The same problem from other values of the variables not free."""
@@ -345,7 +346,16 @@ class _Problem:
         return simulate_input(self.parameters(x), self.record.input, v["alpha_start"], v["alpha_dot_start"])
 
     def residual(self, x):
-        """The output error whitened by the angle's noise model (rad); None where the model cannot be stepped."""
+        """The output error whitened by the angle's noise model (rad); None where the model cannot be stepped.
+
+        A candidate whose free motion is faster than the record's Nyquist
+        rate (sqrt(k/J) or mu/J) is refused unsimulated: the record cannot
+        show such a motion, and the exact solver's cost grows with its rate
+        (an absurd J of 1e-11 took minutes a simulation).
+        """
+        p = self.parameters(x)
+        if not p["J"] > 0.0 or max(math.sqrt(p["k"] / p["J"]), p["mu"] / p["J"]) > self.fastest:
+            return None
         try:
             error = self.angle(x) - self.record.alpha
         except StepError:  # Zeno-like chatter of an absurd candidate
@@ -878,6 +888,9 @@ def identify_record(record, fixed=None, start=None, options=FitOptions(), worker
     fixed = _check_names(fixed or {}, "fix")
     start = _check_names(start or {}, "start from")
     started = time.perf_counter() if started is None else started
+    if np.ptp(record.input.moment) == 0.0 and "J" not in fixed:
+        raise ValueError(f"the input moment is constant ({record.input.moment[0]:g} N.m) over the whole record (free "
+                         "vibration): only ratios to J are determined; fix one parameter, e.g. --fix J=VALUE")
     solver()  # compiled (or loaded) here, before any worker is forked
     # The matrices are small (samples x parameters): BLAS threads only contend, with the workers and
     # with each other, and slowed the linear algebra tenfold on a busy machine.

@@ -17,9 +17,11 @@ freeplay. The input model follows the record instead:
   runs on through it;
 - ``spline``: a clean column that no such sum explains: the cubic spline
   through the samples (not-a-knot);
-- ``smoothing``: a noisy column that no such sum explains: the smoothing
-  spline of the samples (its smoothing chosen by generalised cross
-  validation);
+- ``smoothing``: a noisy column that no such sum explains: the cubic spline
+  through the samples smoothed by a local polynomial fit, its window set by
+  the package's one smoothing rule
+  (:func:`phaseplane.analysis.sampling.smoothing_window`, for the column's
+  noise and a motion at the carrier frequency below);
 - ``held``: each sample held over the following step, where the record says
   so (a record of an FMU run: ``held=True``).
 
@@ -38,10 +40,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import interpolate
+from scipy import interpolate, signal
 
 from ..analysis.harmonics import fourier_design
 from ..analysis.noise_model import NoiseModel, estimate_noise
+from ..analysis.sampling import smoothing_window
 
 KINDS = ("lines", "spline", "smoothing", "held")
 # Periodic lines at most in the ``lines`` model, harmonics per line at most.
@@ -146,11 +149,11 @@ def input_model(t, M, held=False, gaps=(), noise=None):
         kind, carrier = "lines", omegas[0]
     else:
         times, observed = t, np.arange(t.size)
+        carrier = dominant_frequency_share(t, M)[1]
         if noise.kind == "none":
             curve, kind = _SplineCurve(interpolate.CubicSpline(t, M)), "spline"
         else:
-            curve, kind = _SplineCurve(interpolate.make_smoothing_spline(t, M)), "smoothing"
-        carrier = dominant_frequency_share(t, M)[1]
+            curve, kind = _SplineCurve(interpolate.CubicSpline(t, _smoothed(t, M, noise, carrier))), "smoothing"
         omegas = ()
     h = float(np.median(np.diff(t)))
     carrier = min(max(carrier, CARRIER_STEP[0] / h), CARRIER_STEP[1] / h)
@@ -159,6 +162,15 @@ def input_model(t, M, held=False, gaps=(), noise=None):
     moment = M.copy() if kind == "spline" else values[observed]
     return InputModel(kind, carrier, times, amplitudes, phases, offsets, observed, moment, noise,
                       tuple(float(w) for w in omegas))
+
+
+def _smoothed(t, M, noise, omega):
+    """M smoothed by a cubic Savitzky-Golay fit over the window of the package's rule (the samples taken as even)."""
+    dt = float(np.median(np.diff(t)))
+    scale_time = 1.0 / omega if omega > 0.0 else (t[-1] - t[0]) / 10.0
+    window = smoothing_window(noise, dt, scale_time, 0.5 * float(np.ptp(M)), derivative=0, degree=3)
+    window = min(window, M.size - (1 - M.size % 2))
+    return signal.savgol_filter(M, window, min(3, window - 1)) if window > 3 else M
 
 
 def dominant_frequency_share(t, M):
