@@ -1,4 +1,4 @@
-"""Accuracy and cost of ``phaseplane identify`` on synthetic records at the paper's noise level.
+"""Accuracy and cost of ``phaseplane identify`` on synthetic records at the paper's noise level, and on measured ones.
 
 For each noise seed: Table 1 parameters (with M_TS0 = 0.25 N.m so that static
 friction is distinct), the input of :func:`phaseplane.identification.design.design_input`
@@ -11,14 +11,26 @@ time (``wall_s``), also in units of one simulation of the record by the FMU
 through fmpy (``FmuRunner``, timed first, in a child process, beside the
 compiled simulator the identification runs).
 
-Run: ``.venv/bin/python benchmarks/identify_accuracy.py [--seeds 1 2] [--workers 1]``
+Then, with ``--measured``, records made as a rig makes them (tests/measured_records.py:
+scipy's integration of the pendulum driven by a continuous sine or two sines,
+sampled at omega*h = 0.02, 0.05, 0.1, 1 % white noise on the angle, and 3 %
+on the moment column for the last ones): chi2/N at the true parameters with
+the moment held over each step (the FMI rule, what identify did before) and
+with the input model identify uses now, then identify's largest relative
+error of J, mu, k, alpha_0, M_TK0, its chi2/N and seconds. Runs against an
+older checkout too (no ``held`` keyword: its rule is the held one).
+
+Run: ``.venv/bin/python benchmarks/identify_accuracy.py [--seeds 1 2] [--workers 1] [--measured]``
 """
 
 import argparse
+import inspect
 import json
+import math
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -26,6 +38,9 @@ from phaseplane.identification.design import design_input
 from phaseplane.identification.estimate import identify
 from phaseplane.identification.simulator import simulate_record
 from phaseplane.noise import sigma_from_power
+
+# identify's keyword for a record of held samples (older versions hold every record's samples).
+HELD = {"held": True} if "held" in inspect.signature(identify).parameters else {}
 
 TRUE = {"J": 0.5, "mu": 0.5, "k": 100.0, "alpha_0": 0.01, "M_TK0": 0.2, "M_TS0": 0.25}
 TARGET = {"J": 0.02, "mu": 0.02, "k": 0.02, "alpha_0": 0.10, "M_TK0": 0.10, "M_TS0": 0.10}
@@ -63,7 +78,17 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="noise seeds")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--measured", action="store_true", help="also the measured records (continuous input)")
+    parser.add_argument("--no-table1", action="store_true", help="skip the Table 1 records")
     args = parser.parse_args()
+    if not args.no_table1:
+        table1(args)
+    if args.measured:
+        measured(args)
+
+
+def table1(args):
+    """The Table 1 records (held input, from the project's simulator)."""
     t, M = design_input(DURATION, STEP, seed=0)
     compiled, fmu = time_simulators(t, M)
     print(f"one simulation of the record ({t.size - 1} steps): compiled in process {1e3 * compiled:.1f} ms "
@@ -75,7 +100,7 @@ def main():
           f"{np.max(np.abs(clean)):.3g} rad; targets: k, J, mu 2 %, alpha_0, M_TK0, M_TS0 10 %")
     for seed in args.seeds:
         alpha = clean + np.random.default_rng(seed).normal(0.0, sigma, t.size)
-        report = identify(t, M, alpha, workers=args.workers)
+        report = identify(t, M, alpha, workers=args.workers, **HELD)
         wall = report["wall_s"]
         stages = report["stages"]
         print(f"\nnoise seed {seed}: wall {wall:.1f} s = {wall / fmu:.1f} FMU simulations of the record "
@@ -93,6 +118,43 @@ def main():
                   f"{'contains' if low <= true <= high else 'MISSES'} the truth")
         for warning in report["warnings"]:
             print(f"  warning: {warning}")
+
+
+MEASURED = {"J": 0.2, "mu": 0.3, "k": 200.0, "alpha_0": 0.01, "M_TK0": 0.3, "M_TS0": 0.4}
+
+
+def measured(args):
+    """Records of a continuous moment, sampled (tests/measured_records.py): chi2/N at the truth and identify's errors."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import measured_records as mr
+
+    try:
+        from phaseplane.identification.input_model import input_model
+        from phaseplane.identification.simulator import simulate_input
+    except ImportError:  # an older version: only the held rule
+        input_model = None
+    omega = 0.8 * math.sqrt(MEASURED["k"] / MEASURED["J"])
+    print("\nmeasured records (variant 4, 6 s from rest, 1 % white noise on alpha): chi2/N at the truth "
+          "(+- sqrt(2/N)), held rule / input model; identify: largest relative error of J, mu, k, alpha_0, "
+          "M_TK0, chi2/N of the fit, seconds")
+    for two, omega_h, moment_noise in [(False, 0.02, 0), (False, 0.05, 0), (False, 0.1, 0), (True, 0.05, 0),
+                                       (True, 0.1, 0), (False, 0.05, 0.03), (True, 0.05, 0.03)]:
+        moment = (mr.two_sine((2.0, 1.0), (omega, 1.7 * omega), (0.0, 1.0)) if two else mr.sine(3.0, omega))
+        true = mr.motion(MEASURED, moment, omega_h / omega, 6.0)
+        rec = mr.measure(true, [mr.white(0.01)] + ([mr.moment_noise(moment_noise)] if moment_noise else []), seed=1)
+        sigma2, n = (0.01 * rec.angle_amplitude) ** 2, rec.time.size
+        r = simulate_record(MEASURED, rec.time, rec.M) - rec.alpha
+        held = float(r @ r) / sigma2 / n
+        modelled = math.nan
+        if input_model is not None:
+            r = simulate_input(MEASURED, input_model(rec.time, rec.M)) - rec.alpha
+            modelled = float(r @ r) / sigma2 / n
+        report = identify(rec.time, rec.M, rec.alpha, workers=args.workers)
+        error = max(abs(report["estimates"][k] / MEASURED[k] - 1.0) for k in ("J", "mu", "k", "alpha_0", "M_TK0"))
+        fit = report["residual_rms"] ** 2 / sigma2
+        print(f"  {'two sines' if two else 'one sine '} omega*h {omega_h:<4g} M noise {100 * moment_noise:.0f} %: "
+              f"N {n:5d}, chi2/N held {held:7.3f}, input model {modelled:6.3f} (+-{math.sqrt(2 / n):.3f}); identify "
+              f"error {100 * error:6.2f} %, chi2/N {fit:6.3f}, {report['wall_s']:5.1f} s")
 
 
 if __name__ == "__main__":

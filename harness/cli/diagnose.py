@@ -21,7 +21,8 @@ def _diagnose(args):
     from ..identification.diagnose import diagnose
 
     t, M, alpha = read_columns(args)
-    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress)
+    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress,
+                      held=args.held_input)
     if args.plot:
         from ..plotting.identify import diagnosis_plot
 

@@ -50,13 +50,14 @@ import sys
 import time
 
 import numpy as np
-from scipy import optimize, signal, special
+from scipy import signal, special
 
 from .. import _validate
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
 from ..model.model import StepError
 from .compiled import solver
+from ..analysis.forcing import forcing_frequency
 from ..analysis.noise_model import estimate_noise
 from .estimate import PROGRESS_DELAY, dominant_frequency_share, fitted_angle, identify
 
@@ -94,7 +95,7 @@ _TOLERANCE = 1e-6
 _CONSISTENCY_ROUNDS, _REFIT_GAIN = 2, 1.0
 
 
-def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
+def diagnose(t, M, alpha, seed=0, workers=1, progress=False, held=False):
     """Whether freeplay and dry friction (stick-slip) are present in a record, with the evidence.
 
     Parameters
@@ -111,6 +112,8 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
         Processes that fit models side by side (each fit in one process).
     progress : bool
         Show a progress bar over the fits on stderr.
+    held : bool
+        The moment was held over each sample step (a record of an FMU run); default: sampled from a continuous one.
 
     Returns
     -------
@@ -133,11 +136,11 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
     t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
     started = time.perf_counter()
     with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
-        fits = _fit_models(t, M, alpha, seed, workers, bar)
+        fits = _fit_models(t, M, alpha, seed, workers, bar, held)
         growth, horizon = _sensitivity(t, M, fits[_best(fits)])
         if horizon < t[-1]:  # refit where the record is still predictable
             kept = t <= horizon
-            fits = _fit_models(t[kept], M[kept], alpha[kept], seed, workers, bar)
+            fits = _fit_models(t[kept], M[kept], alpha[kept], seed, workers, bar, held)
     report = _calls(t, M, alpha, fits, growth, horizon)
     report["wall_s"] = time.perf_counter() - started
     return report
@@ -172,12 +175,12 @@ def _best(fits):
     return min(fits, key=lambda name: (ssr[name] / s2 + _FREE[name] * math.log(n), _FREE[name]))
 
 
-def _fit_models(t, M, alpha, seed, workers, bar):
+def _fit_models(t, M, alpha, seed, workers, bar, held):
     """The four models fitted (in ``workers`` processes, one fit each); then each refitted from another's
     optimum (the effects it lacks set to 0) wherever that point fits better than its own fit by more
     than _REFIT_GAIN (chi^2), so that no fit is left in a poorer local minimum than another one shows."""
     bar.set_description_str("diagnose: fitting the four models")
-    with _fit_pool((t, M, alpha, seed), workers) as fit:
+    with _fit_pool((t, M, alpha, seed, held), workers) as fit:
         fits = dict(zip(MODELS, fit([(name, {}) for name in MODELS])))
         bar.update(len(MODELS))
         gain = _REFIT_GAIN * estimate_noise(t, alpha).sigma ** 2
@@ -186,7 +189,7 @@ def _fit_models(t, M, alpha, seed, workers, bar):
             for name, fixed in MODELS.items():
                 for other in MODELS:
                     start = {**fits[other]["estimates"], **fits[other]["initial_state"]["estimates"], **fixed}
-                    if other != name and _ssr_at(start, t, M, alpha) < _ssr(fits[name]) - gain:
+                    if other != name and _ssr_at(start, t, M, alpha, held) < _ssr(fits[name]) - gain:
                         tasks.append((name, {"start": start, "global_iterations": 0}))
             bar.set_description_str("diagnose: refitting from the other models' optima")
             improved = False
@@ -212,12 +215,12 @@ def _fit_task(task):
 
 
 def _fit(record, task):
-    """One model fitted to ``record = (t, M, alpha, seed)``: ``task = (model name, options of identify)``."""
-    t, M, alpha, seed = record
+    """One model fitted to ``record = (t, M, alpha, seed, held)``: ``task = (model name, options of identify)``."""
+    t, M, alpha, seed, held = record
     name, options = task
     # The M_TS0 profile (models with friction) is what finds their optimum on a single sine: mu, M_TK0
     # and M_TS0 trade against each other along a valley that least squares at one M_TS0 misses.
-    return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
+    return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, held=held, **options)
 
 
 @contextlib.contextmanager
@@ -235,10 +238,12 @@ def _ssr(fit):
     return fit["residual"]["rms"] ** 2 * fit["residual"]["samples"]
 
 
-def _ssr_at(values, t, M, alpha):
+def _ssr_at(values, t, M, alpha, held):
     """Sum of squared output errors (rad^2) of the model with ``values`` (parameters and initial state)."""
+    report = {"estimates": values, "initial_state": {"estimates": values},
+              "record": {"input": {"kind": "held" if held else "continuous"}}}
     try:
-        error = fitted_angle({"estimates": values, "initial_state": {"estimates": values}}, t, M) - alpha
+        error = fitted_angle(report, t, M) - alpha
     except StepError:
         return math.inf
     return float(error @ error)
@@ -501,22 +506,16 @@ def _restoring_moment(t, M, alpha, fit, alpha_0, amplitude):
             "slope_outside": slope(outside, [np.sign(a)]), "samples_inside": int(np.count_nonzero(inside))}
 
 
-def forcing_frequency(t, M):
-    """The angular frequency (rad/s) of a single-sine input, None for any other.
-
-    The strongest line of the spectrum, refined to where the Hann-windowed
-    Fourier sum peaks between its neighbouring bins (the stroboscopic map
-    needs the period to much better than a bin).
-    """
+def _single_sine_frequency(t, M):
+    """The forcing frequency (rad/s, :func:`phaseplane.analysis.forcing.forcing_frequency`) of a single-sine
+    input, None for any other."""
     share, line = dominant_frequency_share(t, M)
     if share < SINGLE_SINE_SHARE or line <= 0.0:
         return None
-    m = (M - M.mean()) * np.hanning(M.size)
-    spacing = 2.0 * math.pi / (t[-1] - t[0])
-    found = optimize.minimize_scalar(lambda omega: -abs(np.sum(m * np.exp(-1j * omega * t))),
-                                     bounds=(max(line - spacing, 0.5 * line), line + spacing), method="bounded",
-                                     options={"xatol": 1e-9 * line})
-    return float(found.x)
+    try:
+        return forcing_frequency(t, M).omega
+    except ValueError:
+        return None
 
 
 def _periodic_features(t, M, alpha, sigma, decay_rate):
@@ -526,7 +525,7 @@ def _periodic_features(t, M, alpha, sigma, decay_rate):
     the best model, 1/s) after the record's start, at most at its middle; a
     map of fewer than MIN_MAP_POINTS points is no reading.
     """
-    omega = forcing_frequency(t, M)
+    omega = _single_sine_frequency(t, M)
     if omega is None:
         return {"poincare": None, "thd": None}
     steady = t[0] + min(5.0 / decay_rate if decay_rate > 0.0 else math.inf, 0.5 * (t[-1] - t[0]))

@@ -43,6 +43,7 @@ influence on the angle is negligible is reported with no interval
 """
 
 import contextlib
+import hashlib
 import math
 import sys
 import time
@@ -1059,6 +1060,20 @@ def fitted_angle(report, t, M=None, model=None):
         t, model = t.t, t.input
     if model is None:
         held = report.get("record", {}).get("input", {}).get("kind") == "held"
-        model = input_model(np.asarray(t, dtype=float), np.asarray(M, dtype=float), held=held)
+        model = _input_model_of(np.asarray(t, dtype=float), np.asarray(M, dtype=float), held)
     state = report["initial_state"]["estimates"]
     return simulate_input(report["estimates"], model, state["alpha_start"], state["alpha_dot_start"])
+
+
+# The input models fitted_angle made last, by the record's bytes: a caller that compares many fits of one
+# record (diagnose) makes its model once.
+_MODELS, _MODELS_KEPT = {}, 4
+
+
+def _input_model_of(t, M, held):
+    key = (held, hashlib.blake2b(t.tobytes() + M.tobytes(), digest_size=16).digest())
+    if key not in _MODELS:
+        if len(_MODELS) >= _MODELS_KEPT:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = input_model(t, M, held=held)
+    return _MODELS[key]

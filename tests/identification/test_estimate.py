@@ -1,11 +1,18 @@
 """phaseplane.identification: recovery of known parameters, honest intervals and warnings, bad input."""
 
 import json
+import math
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
 
+import measured_records as mr
 from phaseplane import cli
 from phaseplane.identification.design import design_input
 from phaseplane.identification import estimate
@@ -140,3 +147,131 @@ def test_cli_bad_input_is_one_line_and_exit_2(record_csv, capsys, edit, args, ex
     err = capsys.readouterr().err
     assert code == 2
     assert expected in err and err.count("\n") == 1, err
+
+
+# --- measured records: a continuous moment sampled, sensor artefacts (tests/measured_records.py, scipy) ---
+
+MEASURED = {"J": 0.2, "mu": 0.3, "k": 200.0, "alpha_0": 0.01, "M_TK0": 0.3, "M_TS0": 0.4}
+OMEGA = 0.8 * math.sqrt(MEASURED["k"] / MEASURED["J"])
+
+
+def measured(artefacts, omega_h=0.05, duration=6.0, two_sine=True):
+    moment = mr.two_sine((2.0, 1.0), (OMEGA, 1.7 * OMEGA), (0.0, 1.0)) if two_sine else mr.sine(3.0, OMEGA)
+    return mr.measure(mr.motion(MEASURED, moment, omega_h / OMEGA, duration), artefacts, seed=1)
+
+
+def test_a_sampled_continuous_moment_is_identified_within_its_intervals_at_chi2_about_n():
+    rec = measured([mr.white(0.01)], omega_h=0.1)
+    report = identify(rec.time, rec.M, rec.alpha)
+    n = report["residual"]["samples"]
+    assert report["converged"] and report["record"]["input"]["kind"] == "lines"
+    assert abs(report["chi2"] - n) < 4.0 * math.sqrt(2.0 * n), report["chi2"]
+    for name in ("J", "mu", "k", "alpha_0", "M_TK0"):
+        low, high = report["ci95"][name]
+        assert low <= MEASURED[name] <= high, (name, report["estimates"][name], low, high)
+    # the same record fitted with the held rule: the model error goes into the parameters
+    held = identify(rec.time, rec.M, rec.alpha, held=True)
+    assert held["chi2"] - n > 10.0 * math.sqrt(2.0 * n)
+
+
+def test_coloured_noise_is_whitened_so_chi2_counts_independent_innovations():
+    """AR(1) noise of correlation time 10 samples: the sum of whitened residuals is about N at the fit."""
+    h = 0.05 / OMEGA
+    rec = measured([mr.ar1(0.01, 10 * h)])
+    report = identify(rec.time, rec.M, rec.alpha)
+    n = report["residual"]["samples"]
+    assert report["record"]["noise"]["kind"] == "ar1"
+    assert report["residual"]["effective_samples"] < 0.2 * n
+    assert abs(report["chi2"] - n) < 6.0 * math.sqrt(2.0 * n), report["chi2"]
+    assert abs(report["residual"]["lag1_autocorrelation"]) < 0.1
+    for name in ("J", "k"):
+        low, high = report["ci95"][name]
+        assert low <= MEASURED[name] <= high, (name, report["estimates"][name], low, high)
+
+
+def test_outliers_are_left_out_and_a_gap_is_simulated_through():
+    rec = measured([mr.white(0.01), mr.gaps(1, 0.05), mr.outliers(3, 20.0)])
+    report = identify(rec.time, rec.M, rec.alpha)
+    assert any("3 outliers left out" in w for w in report["warnings"]), report["warnings"]
+    assert len(report["record"]["gaps"]) == 1
+    n = report["residual"]["samples"]
+    assert abs(report["chi2"] - n) < 4.0 * math.sqrt(2.0 * n), report["chi2"]
+    assert report["estimates"]["k"] == pytest.approx(MEASURED["k"], rel=0.01)
+
+
+def _degenerate(case):
+    rec = measured([mr.white(0.01)], two_sine=False, duration=3.0)
+    t, M, alpha = rec.time, rec.M, rec.alpha.copy()
+    if case == "outlier 1e308":
+        alpha[200] = 1e308
+    return {"outlier 1e308": (t, M, alpha), "3 rows": (t[:3], M[:3], alpha[:3]),
+            "alpha identically 0": (t, M, 0.0 * alpha), "times near 1e300": (t + 1e300, M, alpha),
+            "step 1e-300 s": (1e-300 * t, M, alpha), "zero input": (t, 0.0 * M, alpha),
+            "alpha all NaN": (t, M, np.full(t.size, np.nan))}[case]
+
+
+@pytest.mark.parametrize("case, message", [
+    ("3 rows", "the record has 3 samples; a reading needs at least 20"),
+    ("alpha identically 0", "alpha is constant"),
+    ("times near 1e300", "subtract the clock's origin"),
+    ("step 1e-300 s", "are the times in seconds?"),
+    ("zero input", "only ratios to J are determined"),
+    ("alpha all NaN", "rows of finite values"),
+])
+def test_degenerate_records_are_refused_in_one_line_at_once(case, message):
+    started = time.perf_counter()
+    with pytest.raises(ValueError, match=re.escape(message)) as error:
+        identify(*_degenerate(case))
+    assert "\n" not in str(error.value) and time.perf_counter() - started < 5.0
+
+
+def test_an_outlier_of_1e308_is_left_out_and_the_fit_is_honest():
+    started = time.perf_counter()
+    report = identify(*_degenerate("outlier 1e308"), profile=False)
+    assert time.perf_counter() - started < 60.0
+    assert report["warnings"][0].startswith("alpha: 1 outlier left out")
+    assert report["converged"] and report["estimates"]["k"] == pytest.approx(MEASURED["k"], rel=0.01)
+
+
+def test_zero_input_with_J_known_fits_the_free_vibration_quickly():
+    t, M, alpha = _degenerate("zero input")
+    report = identify(t, M, alpha, fixed={"J": MEASURED["J"]}, time_limit=50.0)
+    assert report["wall_s"] < 60.0
+    assert any("the input is zero" in w for w in report["warnings"])
+
+
+def test_the_wall_time_bound_stops_the_fit_with_its_best_point_and_says_so():
+    rec = measured([mr.white(0.01)])
+    report = identify(rec.time, rec.M, rec.alpha, time_limit=0.5)
+    assert not report["converged"] and "wall-time bound of 0.5 s" in report["warnings"][0]
+    assert report["wall_s"] < 15.0 and all(np.isfinite(list(report["estimates"].values())))
+
+
+@pytest.mark.parametrize("option, value", [("local_evaluations", 0), ("time_limit", -1.0), ("global_window", np.nan),
+                                           ("global_iterations", 1.5)])
+def test_bad_options_are_one_line_value_errors(option, value):
+    t, M, alpha, _ = noisy_record(1.0, SIGMA)
+    with pytest.raises(ValueError, match=option):
+        identify(t, M, alpha, held=True, **{option: value})
+
+
+def test_ctrl_c_stops_identify_with_workers_within_a_second(record_csv, tmp_path):
+    """A terminal's Ctrl-C to the command and its worker processes: one line, exit 130, no process left."""
+    command = [sys.executable, "-m", "phaseplane", "identify", str(record_csv), *COLUMNS, "--held-input",
+               "--workers", "2", "--no-progress", "--global-iterations", "200"]
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+    time.sleep(4.0)
+    sent = time.monotonic()
+    os.killpg(child.pid, signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert time.monotonic() - sent < 2.0
+    assert child.returncode in (130, -signal.SIGINT) and err == "phaseplane: interrupted\n", (child.returncode, err)
+    for _ in range(20):
+        try:
+            os.killpg(child.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("worker processes left behind")
