@@ -133,6 +133,23 @@ class FitRecord:
 
 
 def prepare_fit_record(t, M, alpha, held=False):
+    """A record of moment and angle checked and prepared for fitting (see :func:`_prepare`; the last few kept:
+    a caller that fits one record many times, as diagnose does, prepares it once)."""
+    arrays = [np.ascontiguousarray(x, dtype=float) for x in (t, M, alpha)]
+    if len({x.shape for x in arrays}) > 1:
+        return _prepare(*arrays, held)
+    key = (bool(held), hashlib.blake2b(b"".join(x.tobytes() for x in arrays), digest_size=16).digest())
+    if key not in _RECORDS:
+        if len(_RECORDS) >= _MODELS_KEPT:
+            _RECORDS.pop(next(iter(_RECORDS)))
+        _RECORDS[key] = _prepare(*arrays, held)
+    return _RECORDS[key]
+
+
+_RECORDS = {}
+
+
+def _prepare(t, M, alpha, held):
     """A record of moment and angle checked and prepared for fitting.
 
     :func:`phaseplane.analysis.artefacts.prepare_record` refuses what cannot
