@@ -84,6 +84,9 @@ TIME_LIMIT = 600.0
 # many stairs and gives the mean slope; a tiny one sees a zero or an infinite
 # derivative. A continuous input has no stairs, and 1 % is still far above rounding.
 _FD_STEP = 1e-2
+# Jacobians of the local stage between two by finite differences: rank-one updates from the steps
+# (Broyden's), each saving a simulation per free variable.
+_BROYDEN_UPDATES = 2
 # Windows (s) of the equation-error guess: the smoothing that gives sgn(a')
 # and luz(a), and the modulating function that averages the noise.
 _DETECT_WINDOW = 0.15
@@ -522,13 +525,26 @@ def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
             best.update(x=x.copy(), r=r, cost=cost)
         return r
 
-    def jacobian(x):
-        f0 = last["r"] if np.array_equal(last.get("x"), x) else residual(x)
+    def differences(x, f0):
         steps = _FD_STEP * np.maximum(np.abs(x), typical)
         points = [x + h * e for h, e in zip(steps, np.eye(x.size))]
         columns = [np.zeros_like(f0) if r is None else (r - f0) / h for r, h in zip(runs.residuals(points), steps)]
-        best["jacobian"] = (x.copy(), np.column_stack(columns))
-        return best["jacobian"][1]
+        return np.column_stack(columns)
+
+    def jacobian(x):
+        """Finite differences, then _BROYDEN_UPDATES rank-one (Broyden) updates from the steps taken, in turn."""
+        f0 = last["r"] if np.array_equal(last.get("x"), x) else residual(x)
+        given = best.get("given")  # (x, residual, Jacobian, updates since the last finite differences)
+        if given is not None and given[3] < _BROYDEN_UPDATES:
+            dx = x - given[0]
+            norm = float(dx @ dx)
+            if norm > 0.0:
+                J = given[2] + np.outer(f0 - given[1] - given[2] @ dx, dx / norm)
+                best["given"] = (x.copy(), f0, J, given[3] + 1)
+                return J
+        J = differences(x, f0)
+        best["given"] = (x.copy(), f0, J, 0)
+        return J
 
     with runs.on(problem):
         try:
@@ -537,12 +553,17 @@ def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
                                          max_nfev=max_evaluations)
         except _OutOfTime:
             with runs.grace():  # the best point and its Jacobian (at the start, if nothing ran before)
-                jac = jacobian(best["x"] if "x" in best else x0)
+                x = best["x"] if "x" in best else x0
+                jac = differences(x, best["r"] if "x" in best else residual(x))
             fit = optimize.OptimizeResult(x=best["x"], fun=best["r"], jac=jac, nfev=best["evaluations"],
                                           njev=1, status=0, message="stopped at the wall-time bound")
             fit.converged, fit.timed_out = False, True
             return fit
     fit.converged, fit.timed_out = bool(fit.status > 0), False
+    given = best.get("given")
+    if given is None or given[3] > 0 or not np.array_equal(given[0], fit.x):  # the covariance needs a fresh one
+        with runs.on(problem), runs.grace():
+            fit.jac = differences(fit.x, fit.fun)
     return fit
 
 
@@ -942,6 +963,12 @@ def _estimate(record, fixed, start, options, runs):
         raise ValueError("every parameter but M_TS0 and the initial state are fixed: free at least one of "
                          f"{', '.join(PARAMETER_NAMES[:5] + STATE_NAMES)}")
     stages = {"guess": _Problem(record, guess, (), M_TS0).parameters(())}
+    state_free = [name for name in STATE_NAMES if name not in fixed]
+    if state_free:  # the start state by least squares on the record's first quarter window, the guess held
+        n = max(int(np.searchsorted(t, t[0] + 0.25 * options.global_window, side="right")), min(MIN_SAMPLES, t.size))
+        runs.stage("start state")
+        problem = _Problem(record.head(n), guess, state_free, M_TS0)
+        guess = problem.values(_local_stage(problem, scales, 20, runs, 1e-6).x)
     base = guess
     model_free = [name for name in free if name not in STATE_NAMES]
     if options.global_iterations > 0 and model_free:
@@ -956,13 +983,20 @@ def _estimate(record, fixed, start, options, runs):
                             "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
     clock = time.perf_counter()
     fits, scanned = [], 0
+    # The first fit starts from the global stage's point and from the guess, and keeps the better: the
+    # window's optimum can be a wrong one where the start state (held there at the guess) is off.
+    starts = [base, guess] if base is not guess else [base]
     for n in _horizons(t, options.global_window):
         if runs.out_of_time and fits:
             break
         runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
-        problem = _Problem(record.head(n), base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
-        base = problem.values(fits[-1].x)
+        tried = []
+        for start_values in starts:
+            problem = _Problem(record.head(n), start_values, smooth, M_TS0)
+            tried.append((problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance)))
+        problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
+        fits.append(fit)
+        base, starts = problem.values(fit.x), [problem.values(fit.x)]
     if problem.record.t.size < t.size:  # out of time before the whole record: its fit at the last point
         problem = _Problem(record, base, smooth, M_TS0)
         fits.append(_local_stage(problem, scales, 1, runs, options.tolerance))
