@@ -969,34 +969,37 @@ def _estimate(record, fixed, start, options, runs):
         runs.stage("start state")
         problem = _Problem(record.head(n), guess, state_free, M_TS0)
         guess = problem.values(_local_stage(problem, scales, 20, runs, 1e-6).x)
-    base = guess
+    horizons = _horizons(t, options.global_window)
+    clock = time.perf_counter()
+    runs.stage(f"least squares on {t[horizons[0] - 1] - t[0]:.3g} s")
+    problem = _Problem(record.head(horizons[0]), guess, smooth, M_TS0)
+    tried = [(problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))]
     model_free = [name for name in free if name not in STATE_NAMES]
-    if options.global_iterations > 0 and model_free:
-        clock = time.perf_counter()
+    if options.global_iterations > 0 and model_free and not _at_noise_level(tried[0][1], record, horizons[0]):
+        # The guess leads to no fit of the beginning at the noise level: a global search on the window,
+        # and the first fit from its point too, the better kept.
+        clock_global = time.perf_counter()
         n = max(int(np.searchsorted(t, t[0] + options.global_window, side="right")), min(MIN_SAMPLES, t.size))
         runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
         window = _Problem(record.head(n), guess, model_free, M_TS0)
         x, evaluations = _global_stage(window, scales, options.global_iterations, options.global_popsize,
                                        options.seed, runs)
-        base = window.values(x)
         stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
-                            "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
-    clock = time.perf_counter()
-    fits, scanned = [], 0
-    # The first fit starts from the global stage's point and from the guess, and keeps the better: the
-    # window's optimum can be a wrong one where the start state (held there at the guess) is off.
-    starts = [base, guess] if base is not guess else [base]
-    for n in _horizons(t, options.global_window):
-        if runs.out_of_time and fits:
+                            "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock_global}
+        problem = _Problem(record.head(horizons[0]), window.values(x), smooth, M_TS0)
+        tried.append((problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance)))
+    elif options.global_iterations > 0 and model_free:
+        stages["global"] = {"parameters": None, "evaluations": 0, "window": 0.0, "seconds": 0.0,
+                            "skipped": "the guess's fit of the record's beginning is at the noise level"}
+    problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
+    fits, scanned, base = [fit], 0, problem.values(fit.x)
+    for n in horizons[1:]:
+        if runs.out_of_time:
             break
         runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
-        tried = []
-        for start_values in starts:
-            problem = _Problem(record.head(n), start_values, smooth, M_TS0)
-            tried.append((problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance)))
-        problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
-        fits.append(fit)
-        base, starts = problem.values(fit.x), [problem.values(fit.x)]
+        problem = _Problem(record.head(n), base, smooth, M_TS0)
+        fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
+        base = problem.values(fits[-1].x)
     if problem.record.t.size < t.size:  # out of time before the whole record: its fit at the last point
         problem = _Problem(record, base, smooth, M_TS0)
         fits.append(_local_stage(problem, scales, 1, runs, options.tolerance))
@@ -1011,7 +1014,8 @@ def _estimate(record, fixed, start, options, runs):
         fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
     main = fits[-1]
     stages["local"] = {"evaluations": sum(f.nfev for f in fits) + scanned, "jacobians": sum(f.njev for f in fits),
-                       "status": int(main.status), "message": main.message, "seconds": time.perf_counter() - clock}
+                       "status": int(main.status), "message": main.message,
+                       "seconds": time.perf_counter() - clock - stages.get("global", {}).get("seconds", 0.0)}
     points = [(problem, main)]
     if "delta" in free and options.profile and not runs.out_of_time:
         clock = time.perf_counter()
@@ -1030,6 +1034,16 @@ def _estimate(record, fixed, start, options, runs):
     report["warnings"][:0] = list(record.warnings)
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
+
+
+def _at_noise_level(fit, record, samples):
+    """Whether a fit's whitened sum of squares over ``samples`` is what the noise alone gives (chi2 within
+    five of its standard deviations of N, and the noise estimate's own error); always for an exact record."""
+    sigma = record.noise.sigma
+    if sigma == 0.0:
+        return True
+    chi2 = _ssr(fit) / sigma ** 2
+    return chi2 <= samples * (1.0 + 3.0 * record.noise.variance_error) + 5.0 * math.sqrt(2.0 * samples)
 
 
 def _horizons(t, first):
