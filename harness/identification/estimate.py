@@ -971,13 +971,13 @@ def _estimate(record, fixed, start, options, runs):
         guess = problem.values(_local_stage(problem, scales, 20, runs, 1e-6).x)
     horizons = _horizons(t, options.global_window)
     clock = time.perf_counter()
-    runs.stage(f"least squares on {t[horizons[0] - 1] - t[0]:.3g} s")
-    problem = _Problem(record.head(horizons[0]), guess, smooth, M_TS0)
-    tried = [(problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))]
     model_free = [name for name in free if name not in STATE_NAMES]
-    if options.global_iterations > 0 and model_free and not _at_noise_level(tried[0][1], record, horizons[0]):
-        # The guess leads to no fit of the beginning at the noise level: a global search on the window,
-        # and the first fit from its point too, the better kept.
+    searched = options.global_iterations > 0 and bool(model_free)
+    problem, fits = _growing_fits(record, [guess], smooth, M_TS0, horizons, scales, options, runs)
+    # The global search only where the guess leads to no fit at the noise level (of the record's beginning,
+    # then of the whole record): then the fits are made again from its point too, and the better kept.
+    if searched and not all(_at_noise_level(fit, record, n) for fit, n in zip(fits, horizons)) \
+            and not runs.out_of_time:
         clock_global = time.perf_counter()
         n = max(int(np.searchsorted(t, t[0] + options.global_window, side="right")), min(MIN_SAMPLES, t.size))
         runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
@@ -986,20 +986,14 @@ def _estimate(record, fixed, start, options, runs):
                                        options.seed, runs)
         stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
                             "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock_global}
-        problem = _Problem(record.head(horizons[0]), window.values(x), smooth, M_TS0)
-        tried.append((problem, _local_stage(problem, scales, options.local_evaluations, runs, options.tolerance)))
-    elif options.global_iterations > 0 and model_free:
+        again = _growing_fits(record, [window.values(x), guess], smooth, M_TS0, horizons, scales, options, runs)
+        reached, before = again[0].record.t.size, problem.record.t.size
+        if reached > before or (reached == before and _ssr(again[1][-1]) < _ssr(fits[-1])):
+            problem, fits = again[0], fits + again[1]
+    elif searched:
         stages["global"] = {"parameters": None, "evaluations": 0, "window": 0.0, "seconds": 0.0,
-                            "skipped": "the guess's fit of the record's beginning is at the noise level"}
-    problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
-    fits, scanned, base = [fit], 0, problem.values(fit.x)
-    for n in horizons[1:]:
-        if runs.out_of_time:
-            break
-        runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
-        problem = _Problem(record.head(n), base, smooth, M_TS0)
-        fits.append(_local_stage(problem, scales, options.local_evaluations, runs, options.tolerance))
-        base = problem.values(fits[-1].x)
+                            "skipped": "the guess's fits are at the noise level"}
+    scanned, base = 0, problem.values(fits[-1].x)
     if problem.record.t.size < t.size:  # out of time before the whole record: its fit at the last point
         problem = _Problem(record, base, smooth, M_TS0)
         fits.append(_local_stage(problem, scales, 1, runs, options.tolerance))
@@ -1034,6 +1028,24 @@ def _estimate(record, fixed, start, options, runs):
     report["warnings"][:0] = list(record.warnings)
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
+
+
+def _growing_fits(record, starts, smooth, M_TS0, horizons, scales, options, runs):
+    """Least squares on the growing ``horizons`` (sample counts), the first from each of ``starts`` (the
+    better kept), each next one from the last: (the last problem, the fits in order)."""
+    t, fits, problem = record.t, [], None
+    for n in horizons:
+        if runs.out_of_time and fits:
+            break
+        runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
+        tried = []
+        for start_values in starts:
+            here = _Problem(record.head(n), start_values, smooth, M_TS0)
+            tried.append((here, _local_stage(here, scales, options.local_evaluations, runs, options.tolerance)))
+        problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
+        fits.append(fit)
+        starts = [problem.values(fit.x)]
+    return problem, fits
 
 
 def _at_noise_level(fit, record, samples):
