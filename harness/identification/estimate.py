@@ -973,24 +973,25 @@ def _estimate(record, fixed, start, options, runs):
     clock = time.perf_counter()
     model_free = [name for name in free if name not in STATE_NAMES]
     searched = options.global_iterations > 0 and bool(model_free)
-    problem, fits = _growing_fits(record, [guess], smooth, M_TS0, horizons, scales, options, runs)
-    # The global search only where the guess leads to no fit at the noise level (of the record's beginning,
-    # then of the whole record): then the fits are made again from its point too, and the better kept.
-    if searched and not all(_at_noise_level(fit, record, n) for fit, n in zip(fits, horizons)) \
-            and not runs.out_of_time:
-        clock_global = time.perf_counter()
-        n = max(int(np.searchsorted(t, t[0] + options.global_window, side="right")), min(MIN_SAMPLES, t.size))
-        runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
-        window = _Problem(record.head(n), guess, model_free, M_TS0)
-        x, evaluations = _global_stage(window, scales, options.global_iterations, options.global_popsize,
-                                       options.seed, runs)
-        stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
-                            "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock_global}
-        again = _growing_fits(record, [window.values(x), guess], smooth, M_TS0, horizons, scales, options, runs)
+    # The global search only where the guess leads to no fit at the noise level: of the record's beginning
+    # (the first fit is then made from the search's point too, the better kept), or else of the whole
+    # record (then the growing fits are made again from its point, the better kept).
+    problem, first = _growing_fits(record, [guess], smooth, M_TS0, horizons[:1], scales, options, runs)
+    early = searched and not _at_noise_level(first[0], record, horizons[0])
+    if early:
+        x = _global(record, guess, model_free, M_TS0, scales, options, runs, stages)
+        problem, first = _growing_fits(record, [x, problem.values(first[0].x)], smooth, M_TS0, horizons[:1],
+                                       scales, options, runs)
+    problem, fits = _growing_fits(record, [problem.values(first[0].x)], smooth, M_TS0, horizons[1:], scales,
+                                  options, runs) if len(horizons) > 1 else (problem, [])
+    fits = [first[0], *fits]
+    if searched and not early and not runs.out_of_time and not _at_noise_level(fits[-1], record, t.size):
+        x = _global(record, guess, model_free, M_TS0, scales, options, runs, stages)
+        again = _growing_fits(record, [x], smooth, M_TS0, horizons, scales, options, runs)
         reached, before = again[0].record.t.size, problem.record.t.size
         if reached > before or (reached == before and _ssr(again[1][-1]) < _ssr(fits[-1])):
             problem, fits = again[0], fits + again[1]
-    elif searched:
+    if searched and "global" not in stages:
         stages["global"] = {"parameters": None, "evaluations": 0, "window": 0.0, "seconds": 0.0,
                             "skipped": "the guess's fits are at the noise level"}
     scanned, base = 0, problem.values(fits[-1].x)
@@ -1028,6 +1029,20 @@ def _estimate(record, fixed, start, options, runs):
     report["warnings"][:0] = list(record.warnings)
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
+
+
+def _global(record, guess, model_free, M_TS0, scales, options, runs, stages):
+    """The global stage on the record's first ``global_window`` seconds, from the guess: its point (all
+    variables); what it did goes into ``stages["global"]``."""
+    clock, t = time.perf_counter(), record.t
+    n = max(int(np.searchsorted(t, t[0] + options.global_window, side="right")), min(MIN_SAMPLES, t.size))
+    runs.stage(f"global search on {t[n - 1] - t[0]:.3g} s")
+    window = _Problem(record.head(n), guess, model_free, M_TS0)
+    x, evaluations = _global_stage(window, scales, options.global_iterations, options.global_popsize, options.seed,
+                                   runs)
+    stages["global"] = {"parameters": window.parameters(x), "evaluations": evaluations,
+                        "window": float(t[n - 1] - t[0]), "seconds": time.perf_counter() - clock}
+    return window.values(x)
 
 
 def _growing_fits(record, starts, smooth, M_TS0, horizons, scales, options, runs):
