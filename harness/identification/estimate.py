@@ -1,25 +1,51 @@
 """Identification of J, mu, k, alpha_0, M_TK0, M_TS0 from a record of moment and angle.
 
-The record's moment ``M_w(t)`` is applied to the model as the external moment
-``M_ext`` (built-in generator off, ``M_w0 = 0``), each sample held over the
-step that follows it, the FMI 2.0 co-simulation rule. The angle ``alpha(t)``
-may carry measurement noise; the fit minimises the sum of squared
-differences between it and the simulated angle (output error).
+The record is first checked and prepared (:func:`prepare_fit_record`): rows
+that are not measurements (values not finite, outliers) are left out and
+said, gaps in the time stamps found, the noise of the angle estimated
+(:func:`phaseplane.analysis.noise_model.estimate_noise`: white, AR(1) or
+quantised), and the moment between the samples modelled as the record
+implies (:mod:`.input_model`: a continuous input sampled, the moment's own
+noise averaged out by a fitted periodic model where the column is noisy;
+each sample held over its step, the FMI rule, only with ``held=True``, for
+records of FMU runs). The moment drives the model as its external moment
+``M_ext`` (built-in generator off); the fit minimises the sum of squared
+differences between the record's angle and the simulated one (output
+error), whitened by the noise model (for AR(1) noise its innovations), so
+that at the true parameters that sum over the noise variance, ``chi2``, is
+about chi-square with N degrees of freedom, on long records and with
+coloured noise alike. Where the input model knows the moment inside a gap
+(a periodic one) the simulation runs on through it; otherwise the longest
+stretch without a gap is fitted.
+
+Every stage is bounded: least-squares evaluations, differential-evolution
+generations, profile points, and the wall time (``time_limit``): when a
+bound stops a fit before it converges, the report says so (``converged``
+False, a warning) and gives the best point found. A candidate whose free
+motion is faster than the record's Nyquist rate is refused unsimulated.
 
 Stages
 ------
 1. *Equation error* (no simulation): ``J*a'' + mu*a' + k*luz(a, alpha_0) +
    M_TK0*sgn(a') = M_w`` is linear in J, mu, k, M_TK0 for given alpha_0, so a
    scan over alpha_0 with linear least squares on the equation filtered by a
-   modulating function gives a first guess (biased, but near).
-2. *Global*: ``scipy.optimize.differential_evolution`` (seeded) of the output
-   error on the first ``global_window`` seconds, in a box around the guess.
-3. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
+   modulating function gives a first guess (biased, but near); the start
+   state is then fitted (least squares, the guess held) on the record's
+   first quarter ``global_window``.
+2. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
    output error, the initial state included, on the first ``2*global_window``
    seconds, then on doubling lengths up to the whole record, each fit
-   starting from the last; delta (below) held, since the output error is a
-   staircase in it (a breakaway can only happen at a sample step). Then a
-   1-D search of delta on the whole record and a fit of the others there.
+   starting from the last; delta (below) held, since with a held input the
+   output error is a staircase in it (a breakaway can only happen at a
+   sample step). The Jacobian is by finite differences, with two rank-one
+   (Broyden) updates from the steps between two of them, and a fresh one
+   at the optimum for the covariance. Then a 1-D search of delta on the
+   whole record and a fit of the others there.
+3. *Global*, only where a fit from the guess is not at the noise level
+   (its chi2 beyond five standard deviations of N): differential evolution
+   (``scipy.optimize.differential_evolution``, seeded) of the output error on
+   the first ``global_window`` seconds, in a box around the guess, and the
+   fits of stage 2 from its point too, the better kept.
 4. *Profile* of delta: the others refitted at delta values stepping out from
    the optimum until the 95 % likelihood-ratio region is left; the estimate
    is the profile's best point.
