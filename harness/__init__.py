@@ -60,7 +60,10 @@ __all__ = ["__version__", *_API]
 def __getattr__(name):
     if name not in _API:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_API[name]}", __name__), _DEFINED_AS.get(name, name))
+    from ._extras import extra_imports
+
+    with extra_imports():  # a function of a missing extra: MissingExtra, which names it
+        value = getattr(importlib.import_module(f".{_API[name]}", __name__), _DEFINED_AS.get(name, name))
     globals()[name] = value  # looked up once
     return value
 

@@ -5,7 +5,7 @@ Each subcommand lives in a module of this package that provides
 (the exit code). Registering imports nothing heavy (``phaseplane --help``
 stays quick); a command imports what it uses when it runs. Every error (a
 mistake of the user's: bad argument or parameter, missing file, malformed
-record, a request too large for memory; or a bug) is reported in one line on
+record, a request too large for memory, an extra of the install missing; or a bug) is reported in one line on
 stderr with exit code 2, never a traceback; Ctrl-C in one line with exit code 130.
 """
 
@@ -92,11 +92,13 @@ def main(argv=None):
 
 def _run(args):
     """``args.func(args)``; its errors as one line on stderr and exit code 2."""
+    from .._extras import MissingExtra, extra_imports
     from ..fmi.driver import FmuError
 
     try:
-        return args.func(args)
-    except (ValueError, FmuError, OSError) as e:
+        with extra_imports():
+            return args.func(args)
+    except (ValueError, FmuError, OSError, MissingExtra) as e:
         return _fail(_first_line(e))
     except MemoryError:
         return _fail("out of memory: the request is larger than this machine can hold (fewer or shorter runs, "

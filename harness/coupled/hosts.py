@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._extras import extra_imports
 from .master import _step_count, split_name
 from .ssp import TYRE_SET, variant_set
 
@@ -58,9 +59,10 @@ def run_libcosim(ssp, t_stop, step, variant=4, outputs=DEFAULT_OUTPUTS, values=N
     the variant's (e.g. ``{"tyre.V": 10.0}``). Returns ``"time"`` and each of
     ``outputs`` after every step.
     """
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
+    with extra_imports():  # libcosimpy: the "cosim" extra
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
 
     n = _step_count(0.0, t_stop, step)
     log_output_level(CosimLogLevel.ERROR)

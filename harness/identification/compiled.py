@@ -31,7 +31,11 @@ _SOLVER = None
 
 
 def solver():
-    """The compiled :mod:`phaseplane.model.exact` (a module whose functions are numba dispatchers)."""
+    """The compiled :mod:`phaseplane.model.exact` (a module whose functions are numba dispatchers).
+
+    Without numba: :mod:`phaseplane.model.exact` itself, which gives the same
+    numbers some 15 times slower (said once, on stderr).
+    """
     global _SOLVER
     if _SOLVER is None:
         _SOLVER = _load()
@@ -39,7 +43,10 @@ def solver():
 
 
 def _load():
-    import numba
+    try:
+        import numba
+    except ModuleNotFoundError:
+        return _plain()
 
     from ..fmi.build import default_model_dir, model_sources
     from ..fmi.default_fmu import cache_dir
@@ -61,6 +68,15 @@ def _load():
     modules = [importlib.import_module(f"{package}.{name}") for name in SOLVER_MODULES]
     _compile(modules, numba)
     return modules[-1]
+
+
+def _plain():
+    """The solver as the FMU runs it, in plain Python, said once on stderr."""
+    from .._extras import install_hint
+
+    print("phaseplane: numba is not installed: the model's solver runs in plain Python, some 15 times slower "
+          f"(for the compiled one: {install_hint('identification')})", file=sys.stderr)
+    return importlib.import_module("..model.exact", __package__)
 
 
 def _write_package(folder, sources):
