@@ -1,4 +1,5 @@
-"""The package's cached FMU (phaseplane.fmi.default_fmu): verified before each use, rebuilt when damaged.
+"""The package's cached FMU (phaseplane.fmi.default_fmu): where it is kept, verified before each use,
+rebuilt when damaged; and the FMU a function is given (resolve_fmu).
 
 Each test has a cache folder of its own ($PHASEPLANE_CACHE).
 """
@@ -94,3 +95,26 @@ def test_the_leftovers_of_killed_builds_are_removed(tmp_path, monkeypatch):
     cache.default_fmu()
     assert not killed.exists() and running.exists()
     shutil.rmtree(running)
+
+
+def test_the_cache_folder_is_phaseplane_cache_else_under_xdg_cache_home_else_home(tmp_path, monkeypatch):
+    monkeypatch.setenv("PHASEPLANE_CACHE", str(tmp_path / "mine"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.cache_dir() == tmp_path / "mine"
+    monkeypatch.setenv("PHASEPLANE_CACHE", "")  # empty: not set
+    assert cache.cache_dir() == tmp_path / "xdg" / "phaseplane"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache.cache_dir() == tmp_path / "home" / ".cache" / "phaseplane"
+
+
+def test_a_given_fmu_is_used_as_it_is_and_a_missing_one_refused_with_how_to_build_one(tmp_path, monkeypatch):
+    monkeypatch.setenv("PHASEPLANE_CACHE", str(tmp_path / "cache"))
+    given = tmp_path / "Mine.fmu"
+    given.write_bytes(b"not read here")
+    assert cache.resolve_fmu(given) == given and cache.resolve_fmu(str(given)) == given
+    with pytest.raises(ValueError, match=r"FMU not found: .*Absent\.fmu \(build one with: phaseplane build-fmu"):
+        cache.resolve_fmu(tmp_path / "Absent.fmu")
+    with pytest.raises(ValueError, match="FMU not found"):
+        cache.resolve_fmu(tmp_path)  # a folder is not an FMU
+    assert not (tmp_path / "cache").exists()  # nothing built for a given FMU
