@@ -34,6 +34,7 @@ import functools
 import hashlib
 import html
 import importlib
+import math
 import os
 import shutil
 import subprocess
@@ -489,7 +490,7 @@ inertia J sits on an elastic shaft of stiffness k mounted with freeplay 2*alpha_
 viscous damping mu and dry friction (kinetic M_TK0, static M_TS0).</p>
 <p>The FMU implements the following equations:</p>
 <pre>
-{}
+{equations}
 </pre>
 <p>Solver 0 (<code>exact</code>, the default) locates the zero-velocity crossings, the freeplay
 edges, breakaway and the generator's switching instants in time inside a communication step, and
@@ -499,13 +500,13 @@ Solver 1 (<code>karnopp</code>) is the paper's Simulink scheme: a fixed internal
 <code>h_karnopp</code>, with |alpha_dot| &lt;= epsilon treated as stuck and the velocity reset
 ("hard zeroing").</p>
 <p>A bad parameter or input value makes fmi2SetReal / fmi2SetInteger fail with fmi2Error and a log
-message that names the variable and its allowed range (the bounds of omega and phi, 2^20, are where
+message that names the variable and its allowed range (the bounds of omega and phi, {phase_limit}, are where
 the phase omega*t + phi stops being resolved to 1e-10 rad). A step that cannot be taken, or whose
 answer the solver cannot resolve, returns fmi2Discard with the reason in the log and leaves the FMU
-where the step began: step size &lt;= 0, not finite or not at the FMU's time; more than 2000 rad of
-the fastest mode max(omega, sqrt(k/J), mu/J), more than 1000 events (exact solver) or 40000 internal
-steps (karnopp) in one step, so that no step takes much more than a second; phases beyond 2^20
-rad; a motion that leaves floating point; an energy balance not closed to 1e-8. fmi2DoStep after
+where the step began: step size &lt;= 0, not finite or not at the FMU's time; more than {max_radians} rad of
+the fastest mode max(omega, sqrt(k/J), mu/J), more than {max_events} events (exact solver) or {max_steps} internal
+steps (karnopp) in one step, so that no step takes much more than a second; phases beyond {phase_limit}
+rad; a motion that leaves floating point; an energy balance not closed to {balance}. fmi2DoStep after
 fmi2Terminate is an error. Warnings and errors reach the host's logger whatever loggingOn says;
 loggingOn switches the debug messages. FMU state get/set and serialisation are supported.</p>
 """
@@ -540,8 +541,24 @@ uses the host's), isolated from PATH, PYTHONPATH, PYTHONHOME and the working dir
 that one instead. With loggingOn, fmi2Instantiate logs which Python runs and its prefix.</p>
 """
 
+
+
+def _pendulum_about():
+    """The pendulum's paragraphs, the limits they quote from the solver's constants."""
+    from ..model.exact import MAX_EVENTS
+    from ..model.karnopp import MAX_STEPS
+    from ..model.model import BALANCE_TOLERANCE, MAX_RADIANS_PER_STEP
+    from ..model.parameters import PHASE_LIMIT
+
+    exponent = round(math.log2(PHASE_LIMIT))
+    assert PHASE_LIMIT == 2.0 ** exponent, "PHASE_LIMIT is quoted as a power of two"
+    return _PENDULUM_ABOUT.format(equations=html.escape(EQUATIONS), phase_limit=f"2^{exponent}",
+                                  max_radians=f"{MAX_RADIANS_PER_STEP:g}", max_events=MAX_EVENTS,
+                                  max_steps=MAX_STEPS, balance=f"{BALANCE_TOLERANCE:.0e}".replace("e-0", "e-"))
+
+
 MODELS = {model.name: model for model in (
-    Model("SteeringPendulum", "steering_pendulum", "model", _PENDULUM_ABOUT.format(html.escape(EQUATIONS))),
+    Model("SteeringPendulum", "steering_pendulum", "model", _pendulum_about()),
     Model("TyreRelaxation", "tyre_relaxation", "tyre", _TYRE_ABOUT.format(html.escape(TYRE_EQUATIONS))),
 )}
 
