@@ -17,6 +17,16 @@ def write_record(path, record, decimals=None):
     parses floats only): with the shortest repr that round-trips, or rounded
     to ``decimals`` decimal places (trailing zeros dropped), for files whose
     bytes must not depend on the last bits of a result.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file, written over.
+    record : dict of array_like
+        Column name -> values, in the order of the columns (``time`` first,
+        as fmpy writes it).
+    decimals : int, optional
+        Decimal places to round to (default: the shortest repr).
     """
     write_records({path: record}, decimals)
 

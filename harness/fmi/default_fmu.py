@@ -82,8 +82,13 @@ def _running(pid):
 
 
 def default_fmu(model=MODEL_NAME) -> Path:
-    """Path of the package's own ``<model>.fmu`` (SteeringPendulum, TyreRelaxation), built into
-    :func:`cache_dir` if not there yet."""
+    """Path of the package's own ``<model>.fmu``, built into :func:`cache_dir` if not there yet.
+
+    Parameters
+    ----------
+    model : {"SteeringPendulum", "TyreRelaxation"}
+        Which FMU.
+    """
     target = cache_dir() / _build_key(model) / f"{model}.fmu"
     if target.is_file():
         damage = _damage(target)
