@@ -74,3 +74,10 @@ def test_libcosim_without_its_extra_is_named(tmp_path):
     assert done.stderr.strip().splitlines()[-1] == ("phaseplane._extras.MissingExtra: libcosimpy is not installed: "
                                                    "it comes with phaseplane's 'cosim' extra "
                                                    "(pip install 'phaseplane[cosim]')")
+
+
+def test_a_study_on_dask_without_distributed_names_the_extra():
+    done = _without("distributed", "import phaseplane\ntry:\n    phaseplane.frequency_response([5.0], workers=1)\n"
+                                   "except ImportError as e:\n    print(type(e).__name__, e)")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("MissingExtra distributed is not installed: it comes with phaseplane's 'studies'")

@@ -19,6 +19,7 @@ import numpy as np
 import pyarrow as pa
 
 from .. import parameters as names
+from .._extras import extra_imports
 from ..analysis.readings import analyze
 from ..fmi.driver import FmuError
 from ..model.parameters import ParameterError, check_parameters
@@ -224,7 +225,8 @@ def study_client(workers=None, scheduler=None, client=None):
     if workers == 0 and not scheduler:
         yield None
         return
-    from .cluster import dask_client  # imports distributed: only when Dask is used
+    with extra_imports():  # distributed, only when Dask is used: the "studies" extra
+        from .cluster import dask_client
 
     with dask_client(scheduler, workers) as client:
         yield client
