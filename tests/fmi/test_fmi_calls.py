@@ -9,9 +9,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 MACHINE = Path(__file__).with_name("fmi_call_machine.py")
 
 
+@pytest.mark.slow
 def test_random_fmi_call_sequences(fmu_path):
     env = {**os.environ, "FMU_UNDER_TEST": str(fmu_path)}
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(MACHINE)],

@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 WORKER = Path(__file__).with_name("rss_worker.py")
 MB = 1e6
 
@@ -23,6 +25,7 @@ def run_worker(mode, fmu, count, timeout):
     return result, {int(k): v for k, v in result["rss"].items()}
 
 
+@pytest.mark.slow
 def test_a_million_steps_do_not_grow_memory(fmu_path):
     result, rss = run_worker("steps", fmu_path, 1_000_000, timeout=120)
     growth = rss[1_000_000] - rss[100_000]
@@ -32,6 +35,7 @@ def test_a_million_steps_do_not_grow_memory(fmu_path):
     assert growth < 1 * MB  # a leak of 1 byte per step would show
 
 
+@pytest.mark.slow
 def test_a_thousand_instances_are_created_and_freed(fmu_path):
     _, rss = run_worker("instances", fmu_path, 1000, timeout=120)
     per_instance = (rss[1000] - rss[100]) / 900

@@ -48,6 +48,7 @@ def in_this_process(fmu):
         return float(runner.run(**RUN)["alpha"][-1])
 
 
+@pytest.mark.slow
 def test_two_builds_keep_apart_in_one_process(fmu_path, altered_fmu):
     # Every module of the package imported first, the model included.
     for module in pkgutil.walk_packages(phaseplane.__path__, "phaseplane."):

@@ -31,6 +31,7 @@ def sanitized_fmu(tmp_path_factory):
     return build.build(tmp_path_factory.mktemp("sanitized"), MODEL_DIR, sanitize=True)
 
 
+@pytest.mark.slow
 def test_fmi_call_sequences_under_the_sanitizers(sanitized_fmu, tmp_path):
     reports = tmp_path / "sanitizer"  # the sanitizers write their findings to reports.<pid>
     env = {**os.environ, "FMU_UNDER_TEST": str(sanitized_fmu), "LD_PRELOAD": str(build.sanitizer_runtime()),

@@ -83,6 +83,7 @@ def test_a_c_host_that_returns_early_at_every_event_gets_the_same_trajectory(c_h
     np.testing.assert_allclose(alpha, fmi2_alpha[case], rtol=0, atol=1e-14)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("host", ["fmpy", "c"])
 def test_valgrind_finds_no_memory_error_in_a_host_life_cycle(c_host3, unzipped3, host_env, host, tmp_path):

@@ -23,6 +23,7 @@ def sanitized_fmu3(tmp_path_factory):
     return build3.build(tmp_path_factory.mktemp("sanitized3"), MODEL_DIR, sanitize=True)
 
 
+@pytest.mark.slow
 def test_the_state_machine_and_early_returns_under_the_sanitizers(sanitized_fmu3, tmp_path):
     reports = tmp_path / "sanitizer"
     env = {**os.environ, "FMU3_UNDER_TEST": str(sanitized_fmu3), "LD_PRELOAD": str(build.sanitizer_runtime()),
