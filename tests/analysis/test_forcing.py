@@ -28,6 +28,7 @@ def test_clean_sine_to_rounding_any_clock_and_sampling(omega, dt, clock, jitter)
     assert abs(f.t0 - 0.5 * (t[0] + t[-1])) <= math.pi / omega
 
 
+@pytest.mark.slow
 def test_noisy_input_error_at_the_cramer_rao_bound():
     # omega of a sinusoid of amplitude A in white noise sigma, N uniform samples over a span S:
     # var = 24 sigma^2 / (A^2 N S^2) for a real sinusoid (Rife and Boorstyn 1974)

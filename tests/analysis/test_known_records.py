@@ -23,7 +23,13 @@ def reading(name, fmu):
     return record, analyze(record["time"], record["M"], record["alpha"])
 
 
-@pytest.mark.parametrize("name", RECORDS)
+# The records whose reading takes over some 9 s on two loaded cores (the long chaotic and period-3 ones).
+SLOW = {"Ueda chaos", "Ueda chaos, 10 % noise", "Ueda chaos, 20 % noise, uneven", "Ueda period-3, 5 % noise",
+        "Ueda period-3, 20 % noise, uneven", "Duffing chaos", "van der Pol, 20 % noise"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name
+                                  for name in RECORDS])
 def test_reading_is_the_records_kind(name, fmu_path):
     kind = RECORDS[name][0]
     record, readings = reading(name, str(fmu_path))
@@ -63,6 +69,7 @@ def strobe_sequence(rhs, omega, periods, state, skip):
     return solution.y[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k, B, period", [(0.1, 2.0, 1), (0.2, 5.75, 2), (0.1, 9.0, 3)])
 def test_ueda_responses_return_after_their_period_only(k, B, period):
     from known_records import ueda
@@ -90,6 +97,7 @@ def largest_lyapunov(rhs, jacobian, omega, periods, state, skip=50):
     return total / ((periods - skip) * T)
 
 
+@pytest.mark.slow
 def test_chaotic_and_quasi_periodic_oscillators_by_their_lyapunov_exponent():
     from known_records import duffing, ueda, van_der_pol
 

@@ -18,6 +18,7 @@ def records():
     return list(record_set(SEED, SYSTEMS, MAX_SAMPLES))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number", range(4 * SYSTEMS))
 def test_no_wrong_reading_and_the_first_harmonic_of_the_motion(number):
     record, true, omega, periods = records()[number]
