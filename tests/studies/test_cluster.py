@@ -192,6 +192,7 @@ def _wait_midway(cluster, *names, busy=None):
     return _scheduler_state(cluster)[0]
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_no_run(cluster, client_dir, reference):
     w1 = _worker_addresses(cluster)["w1"]
     started = time.perf_counter()
@@ -215,6 +216,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(cluster, client_dir, reference):
           f"{len(rows)} results, 0 duplicates, 0 missing, {elapsed:.1f} s")
 
 
+@pytest.mark.slow
 def test_a_killed_client_resumes_on_the_same_out(cluster, client_dir, reference):
     cluster.spawn("client", [sys.executable, "-c", CLIENT, cluster.address], cwd=client_dir)
     parts = client_dir / "out" / "parts"
@@ -275,6 +277,7 @@ def test_freqresp_and_orbit_send_the_fmu_too(cluster, client_dir, monkeypatch):
         assert on_cluster and on_cluster == study(*args, workers=0, **where).to_pylist()
 
 
+@pytest.mark.slow
 def test_shimmy_sends_both_fmus_and_equals_its_serial_run(cluster, client_dir, tyre_fmu_path, monkeypatch):
     from phaseplane.studies.shimmy import shimmy
     from phaseplane.studies.shimmy_settings import ShimmySettings

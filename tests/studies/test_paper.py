@@ -19,6 +19,9 @@ ALPHA_0, M_TS0 = 0.01, 0.2
 CONFIG = PaperConfig(fine_periods=1, fine_per_period=1024, coarse_per_period=256, transient_periods=10,
                      map_periods=20, t_plot=1.0, free_t_stop=4.0, free_step=2e-3, zoom=(3.0, 3.5))
 
+# Every test reads the paper's experiment set, run twice (about a minute on two loaded cores).
+pytestmark = pytest.mark.slow
+
 
 def closed_form():
     """Variant 1 steady amplitude B (rad) and lag (rad): G0, omega_0, xi, r."""

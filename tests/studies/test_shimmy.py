@@ -29,6 +29,7 @@ def _rows(study):
     return {(row["variant"], row["V"]): row for row in study.runs.to_pylist()}
 
 
+@pytest.mark.slow
 def test_each_run_says_what_the_wheel_did(study):
     rows = _rows(study)
     # variant 3 from 20 mrad: above dry friction's threshold at 10 m/s (17 mrad), below it at 40 m/s
@@ -43,6 +44,7 @@ def test_each_run_says_what_the_wheel_did(study):
     assert abs(rows[3, 40.0]["alpha_end"]) <= 0.2 / (K + K_T) and rows[3, 40.0]["error"] == ""
 
 
+@pytest.mark.slow
 def test_the_critical_speed_is_found_beside_the_eigenvalues(study):
     critical = study.critical_speed
     assert critical["eigenvalues"] == pytest.approx([0.0541673, 25.845833], rel=1e-6)
@@ -51,6 +53,7 @@ def test_the_critical_speed_is_found_beside_the_eigenvalues(study):
     assert critical["relative_error"][0] == pytest.approx((found - 25.845833) / 25.845833, rel=1e-5)
 
 
+@pytest.mark.slow
 def test_the_orbit_holds_the_last_turning_points_and_the_rest_angle(study):
     orbit = study.orbit.to_pylist()
     at_rest = [p["alpha"] for p in orbit if (p["variant"], p["V"]) == (3, 40.0)]
@@ -59,6 +62,7 @@ def test_the_orbit_holds_the_last_turning_points_and_the_rest_angle(study):
     assert len(decaying) == 2 * SETTINGS.end_cycles and max(decaying) < 0.02
 
 
+@pytest.mark.slow
 def test_a_readings_run_is_read_at_the_shimmy_frequency(study):
     linear, _, _, friction = study.readings
     assert (linear["variant"], linear["V"], linear["motion"]) == (1, 10.0, "growing")
