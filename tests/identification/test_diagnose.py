@@ -28,6 +28,7 @@ def record(params, M_of_t, duration=4.0, seed=1):
     return t, M, clean + np.random.default_rng(seed).normal(0.0, SIGMA, t.size), clean
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_the_four_variants_are_told_apart(variant):
     params = {**TABLE1, **VARIANTS[variant]}
@@ -93,6 +94,7 @@ def test_sensitivity_tells_a_chaotic_motion_from_a_regular_one():
 COLUMNS = ["--time-column", "t", "--input-column", "M", "--output-column", "alpha"]
 
 
+@pytest.mark.slow
 def test_cli_json_text_and_plot(tmp_path, capsys):
     t, M, alpha, _ = record({**TABLE1, **VARIANTS[2]}, lambda t: np.sin(OMEGA * t), duration=3.0)
     path = tmp_path / "record.csv"
