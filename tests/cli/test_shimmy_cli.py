@@ -9,6 +9,7 @@ from phaseplane import cli
 from phaseplane.coupled.ssp import validate_ssp
 
 
+@pytest.mark.slow
 def test_shimmy_writes_its_tables_summary_and_figures(fmu_path, tyre_fmu_path, tmp_path, capsys):
     argv = ["shimmy", "--out", str(tmp_path), "--speeds", "5,40", "--variants", "3", "--amplitudes", "0.02",
             "--readings-speeds", "5", "--step", "1e-3", "--t-stop", "3", "--pendulum-fmu", str(fmu_path),
