@@ -49,6 +49,7 @@ def _consecutive(command, env):
     return failures, done.stdout
 
 
+@pytest.mark.slow
 def test_consecutive_host_processes_all_exit_0(unzipped, c_host, host_env):
     # The two hosts' sequences side by side, each on a core of its own.
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
@@ -61,6 +62,7 @@ def test_consecutive_host_processes_all_exit_0(unzipped, c_host, host_env):
         assert float(stdout.split()[-1]) == 0.0, host
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("host", ["python", "c"])
 def test_valgrind_finds_no_memory_error_in_a_host_life_cycle(unzipped, c_host, host_env, host):
