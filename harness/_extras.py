@@ -5,11 +5,13 @@ and ``regress``; the studies on Dask need the ``studies`` extra, the
 compiled solver of the identification the ``identification`` one (without it
 the plain-Python solver runs, slower), libcosim the ``cosim`` one. An import
 of a module that only an extra installs, made under :func:`extra_imports`,
-fails with a :class:`MissingExtra` whose message names the extra and the pip
+fails with a :class:`~phaseplane.errors.MissingExtra` whose message names the extra and the pip
 command; the command line prints it in one line (exit code 2).
 """
 
 import contextlib
+
+from .errors import MissingExtra
 
 # The top-level modules the extras install -> the extra.
 EXTRA_OF = {
@@ -20,10 +22,6 @@ EXTRA_OF = {
     "llvmlite": "identification",
     "libcosimpy": "cosim",
 }
-
-
-class MissingExtra(ImportError):
-    """A module that one of phaseplane's extras installs is not installed."""
 
 
 def install_hint(extra):

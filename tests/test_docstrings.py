@@ -2,7 +2,8 @@
 
 The "Parameters" section lists names (``a, b : type`` documents two,
 ``**parameters`` the keyword arguments) in the signature's order; a class is
-documented by its own docstring against the signature of its constructor.
+documented by its own docstring against the signature of its constructor
+(the errors, whose constructors take their message, are left out).
 """
 
 import inspect
@@ -39,9 +40,10 @@ def _signature_names(obj):
 
 
 def _public_callables():
+    """The API's functions and classes but its errors (whose constructor takes the message)."""
     for name in phaseplane.__all__:
         obj = getattr(phaseplane, name)
-        if callable(obj):
+        if callable(obj) and not (isinstance(obj, type) and issubclass(obj, BaseException)):
             yield name, obj
 
 

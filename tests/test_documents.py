@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from phaseplane.cli.experiments import RUN_PERIODS, SHOWN_PERIODS, STEPS_PER_PERIOD
+from phaseplane.defaults import RUN_PERIODS, RUN_SHOWN_PERIODS, RUN_STEPS_PER_PERIOD
 from phaseplane.fmi.build import MODELS
 from phaseplane.model.exact import MAX_EVENTS
 from phaseplane.model.karnopp import MAX_STEPS
@@ -41,9 +41,9 @@ QUOTES = [
     (README, r"would need more than its (\S+) internal steps", [MAX_STEPS]),
     (README, r"more than (\d+) runs needs `--force`", [MAX_RUNS]),
     (README, r"a run of more than 10\^(\d+) steps", [math.log10(MAX_RUN_STEPS)]),
-    (README, r"sampled at T/(\d+) by default", [STEPS_PER_PERIOD]),
+    (README, r"sampled at T/(\d+) by default", [RUN_STEPS_PER_PERIOD]),
     (README, r"\) for (\d+) periods \(10 for a transient, 100 read\)", [RUN_PERIODS]),
-    (README, r"\(the last (\d+) periods' time history", [SHOWN_PERIODS]),
+    (README, r"\(the last (\d+) periods' time history", [RUN_SHOWN_PERIODS]),
 ]
 
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from phaseplane._extras import EXTRA_OF, MissingExtra, extra_imports
+from phaseplane._extras import EXTRA_OF, extra_imports
+from phaseplane.errors import MissingExtra
 
 PYPROJECT = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]
 
@@ -71,7 +72,7 @@ def test_libcosim_without_its_extra_is_named(tmp_path):
     done = _without("libcosimpy", "from phaseplane.coupled.hosts import run_libcosim\n"
                                   f"run_libcosim({str(tmp_path / 'x.ssp')!r}, 1.0, 0.1)")
     assert done.returncode == 1
-    assert done.stderr.strip().splitlines()[-1] == ("phaseplane._extras.MissingExtra: libcosimpy is not installed: "
+    assert done.stderr.strip().splitlines()[-1] == ("phaseplane.errors.MissingExtra: libcosimpy is not installed: "
                                                    "it comes with phaseplane's 'cosim' extra "
                                                    "(pip install 'phaseplane[cosim]')")
 

@@ -1,4 +1,4 @@
-"""parameters: the names users write (FMU or Table 1, noise), NAME=VALUE items and TOML files."""
+"""Parameters as users write them: names resolved, numbers refused when they are not numbers, TOML files."""
 
 import pytest
 
@@ -10,43 +10,45 @@ TABLE_1 = {"Alfa": "alpha_start", "Ampl": "M_w0", "Omega": "omega", "K": "k", "T
 
 
 @pytest.mark.parametrize("paper, fmu", sorted(TABLE_1.items()))
-def test_a_table_1_name_is_its_fmu_variable(paper, fmu):
+def test_each_table_1_name_is_its_fmu_variable(paper, fmu):
     assert resolve({paper: 1.5}) == ({fmu: 1.5}, {})
 
 
-def test_fmu_names_and_noise_settings_are_split():
-    assert resolve({"k": 20.0, "M_ext": 0.5, "np": 1e-9}) == ({"k": 20.0, "M_ext": 0.5}, {"np": 1e-9})
-    assert resolve({"sigma": 2e-4}) == ({}, {"sigma": 2e-4})
+def test_table1_and_fmu_names_resolve_to_fmu_names_and_noise_apart():
+    fmu, noise = resolve({"K": 100, "Luz": 0.01, "mu": 0.1, "np": 5e-10})
+    assert fmu == {"k": 100, "alpha_0": 0.01, "mu": 0.1} and noise == {"np": 5e-10}
 
 
-def test_an_unknown_name_is_refused_with_the_allowed_ones():
-    with pytest.raises(ValueError, match=r"unknown parameter 'stiffness'.*Table 1 names.*\bK\b.*noise np, sigma"):
-        resolve({"stiffness": 1.0})
-
-
-def test_a_parameter_given_by_both_its_names_is_refused():
-    with pytest.raises(ValueError, match="parameter k is given twice"):
-        resolve({"K": 1.0, "k": 2.0})
-
-
-def test_noise_as_power_and_as_sigma_at_once_is_refused():
-    with pytest.raises(ValueError, match="either as power np or as standard deviation sigma"):
-        resolve({"np": 1e-9, "sigma": 1e-4})
-
-
-@pytest.mark.parametrize("value", ["soft", None, [1.0]])
-def test_a_value_that_is_not_a_number_is_refused(value):
-    with pytest.raises(ValueError, match="parameter K must be a number"):
+@pytest.mark.parametrize("value", ["100", True, None, [100]])
+def test_a_value_that_is_not_a_number_is_refused_by_name(value):
+    with pytest.raises(ValueError, match=r"^K = .* is not allowed: it must be a number"):
         resolve({"K": value})
 
 
-def test_assignments_are_split_at_the_first_equals_sign_and_stripped():
-    assert parse_assignments([" K = 100", "Luz=1e-2", "name=a=b"]) == {"K": "100", "Luz": "1e-2", "name": "a=b"}
-    assert parse_assignments([]) == {}
+def test_a_string_is_refused_as_one():
+    with pytest.raises(ValueError, match="it must be a number, not a string"):
+        resolve({"K": "100"})
 
 
-@pytest.mark.parametrize("item", ["K", "=1", ""])
-def test_an_assignment_without_a_name_and_an_equals_sign_is_refused(item):
+def test_a_name_given_twice_or_unknown_is_refused():
+    with pytest.raises(ValueError, match="given twice"):
+        resolve({"K": 1.0, "k": 2.0})
+    with pytest.raises(ValueError, match="unknown parameter 'Kx'.*allowed: FMU names"):
+        resolve({"Kx": 1.0})
+    with pytest.raises(ValueError, match="either as power np or as standard deviation sigma"):
+        resolve({"np": 1e-10, "sigma": 1e-4})
+
+
+def test_the_command_line_reads_its_numbers():
+    assert parse_assignments(["K=100", " Luz = 0.01 "]) == {"K": 100.0, "Luz": 0.01}
+    with pytest.raises(ValueError, match=r"^K = 'abc' is not allowed: it must be a number"):
+        parse_assignments(["K=abc"])
+    with pytest.raises(ValueError, match="expected NAME=VALUE"):
+        parse_assignments(["K"])
+
+
+@pytest.mark.parametrize("item", ["=1", ""])
+def test_an_assignment_without_a_name_is_refused(item):
     with pytest.raises(ValueError, match="expected NAME=VALUE"):
         parse_assignments([item])
 
