@@ -82,3 +82,18 @@ def test_a_study_on_dask_without_distributed_names_the_extra():
                                    "except ImportError as e:\n    print(type(e).__name__, e)")
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("MissingExtra distributed is not installed: it comes with phaseplane's 'studies'")
+
+
+# What the core install runs: simulate, analyze, run, paper, regress, the builds, identify and diagnose.
+CORE_MODULES = ("simulation", "analysis.readings", "cli.experiments", "studies.paper", "studies.regress",
+                "fmi.build", "fmi.build3", "fmi.default_fmu", "coupled.ssp", "coupled.master",
+                "identification.estimate", "identification.diagnose", "plotting.identify", "cli")
+
+
+def test_the_core_commands_import_no_module_of_an_extra():
+    blocked = "; ".join(f"sys.modules[{m!r}] = None" for m in EXTRA_OF)
+    imports = "; ".join(f"importlib.import_module('phaseplane.{m}')" for m in CORE_MODULES)
+    done = subprocess.run([sys.executable, "-c", f"import importlib, sys; {blocked}; {imports}; "
+                           "from phaseplane.cli import build_parser; build_parser()"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
