@@ -11,6 +11,7 @@ import pytest
 from hybrid_reference import TABLE_1, VARIANTS, reference
 
 T_END = 20.0
+FINE = 1e-3  # s, the finest communication step tested
 FREE = dict(M_w0=0.0, alpha_start=0.05)  # 5x the freeplay, well outside the resting band
 EXPERIMENTS = {
     "free": (FREE, 0.0),
@@ -28,10 +29,17 @@ def linear_constants(J=0.5, mu=0.5, k=100.0):
 
 
 @functools.lru_cache(maxsize=None)
-def _reference(variant, experiment, h):
+def _fine_reference(variant, experiment):
+    """alpha every FINE s: one integration serves every communication step h that FINE divides (the
+    integrator's dense output gives the samples, the same trajectory at any sample times)."""
     params, M_ext = EXPERIMENTS[experiment]
-    t = h * np.arange(1, round(T_END / h) + 1)
+    t = FINE * np.arange(1, round(T_END / FINE) + 1)
     return reference({**VARIANTS[variant], **params}, t, M_ext)[0]
+
+
+def _reference(variant, experiment, h):
+    every = round(h / FINE)
+    return _fine_reference(variant, experiment)[every - 1::every]
 
 
 @pytest.mark.parametrize("h", [1e-3, 0.1])
