@@ -35,6 +35,7 @@ def test_a_quantised_encoder_reads_period_1_not_quasi_periodic():
     assert readings["first_harmonic"]["amplitude"] == pytest.approx(B, rel=1e-2)
 
 
+@pytest.mark.slow
 def test_low_pass_noise_is_read_as_such_and_does_not_hide_the_period():
     # the issue: low-pass noise read 4-6 times low, then "too few periods"
     t, M, alpha, B, lag = linear(dt=2e-3)
