@@ -26,7 +26,8 @@ README says where a command's form differs):
 Errors (:mod:`.errors`, beyond the ``ValueError`` of bad input):
 :class:`ParameterError`, :class:`StepError`, :class:`FmuError`,
 :class:`FmuFileError`, :class:`WorkerDied`, :class:`StoreInUse`,
-:class:`UsageError`. The defaults the functions and the commands share are
+:class:`UsageError`, :class:`MissingExtra` (an extra of the install is
+missing: the message names it). The defaults the functions and the commands share are
 in :mod:`.defaults`.
 
 Sub-packages by role: :mod:`.model` (the physics, standard library only, the
@@ -58,7 +59,7 @@ _API = {
     "build_fmu": "fmi.build",
     "default_fmu": "fmi.default_fmu",
     **{name: "errors" for name in ("ParameterError", "StepError", "FmuError", "FmuFileError", "WorkerDied",
-                                   "StoreInUse", "UsageError")},
+                                   "StoreInUse", "UsageError", "MissingExtra")},
 }
 # The names under which the defining modules spell them.
 _DEFINED_AS = {"build_fmu": "build"}
@@ -69,7 +70,10 @@ __all__ = ["__version__", *_API]
 def __getattr__(name):
     if name not in _API:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_API[name]}", __name__), _DEFINED_AS.get(name, name))
+    from ._extras import extra_imports
+
+    with extra_imports():  # a function of a missing extra: MissingExtra, which names it
+        value = getattr(importlib.import_module(f".{_API[name]}", __name__), _DEFINED_AS.get(name, name))
     globals()[name] = value  # looked up once
     return value
 

@@ -17,7 +17,9 @@ these name what else can go wrong, so that a caller can catch it:
 - :class:`StoreInUse` (a ``ValueError``): another sweep is writing to the
   same result directory;
 - :class:`UsageError` (a ``ValueError``): a mistake in what the user asked
-  the ``phaseplane`` command for.
+  the ``phaseplane`` command for;
+- :class:`MissingExtra` (an ``ImportError``): a module that one of the
+  install's extras brings is not installed (:mod:`phaseplane._extras`).
 
 Standard library only.
 """
@@ -25,7 +27,8 @@ Standard library only.
 from .model.model import StepError
 from .model.parameters import ParameterError
 
-__all__ = ["ParameterError", "StepError", "FmuError", "FmuFileError", "WorkerDied", "StoreInUse", "UsageError"]
+__all__ = ["ParameterError", "StepError", "FmuError", "FmuFileError", "WorkerDied", "StoreInUse", "UsageError",
+           "MissingExtra"]
 
 
 class FmuError(RuntimeError):
@@ -60,3 +63,7 @@ class StoreInUse(ValueError):
 
 class UsageError(ValueError):
     """A mistake in what the user asked the command for; reported in one line, exit code 2."""
+
+
+class MissingExtra(ImportError):
+    """A module that one of phaseplane's extras installs is not installed; the message names the extra."""

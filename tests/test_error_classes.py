@@ -5,7 +5,7 @@ from phaseplane import errors
 
 KINDS = {"ParameterError": ValueError, "StepError": RuntimeError, "FmuError": RuntimeError,
          "FmuFileError": ValueError, "WorkerDied": ChildProcessError, "StoreInUse": ValueError,
-         "UsageError": ValueError}
+         "UsageError": ValueError, "MissingExtra": ImportError}
 
 
 def test_every_error_is_exported_documented_and_of_its_kind():

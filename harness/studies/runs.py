@@ -18,6 +18,7 @@ import sys
 import numpy as np
 import pyarrow as pa
 
+from .._extras import extra_imports
 from .._validate import is_int, require
 from ..errors import FmuError
 from ..analysis.readings import analyze
@@ -226,7 +227,8 @@ def study_client(workers=None, scheduler=None, client=None):
     if workers == 0 and not scheduler:
         yield None
         return
-    from .cluster import dask_client  # imports distributed: only when Dask is used
+    with extra_imports():  # distributed, only when Dask is used: the "studies" extra
+        from .cluster import dask_client
 
     with dask_client(scheduler, workers) as client:
         yield client
