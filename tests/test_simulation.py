@@ -26,15 +26,15 @@ def closed_form(M_w0, omega):
 
 
 def test_table1_names_and_free_defaults():
-    parameters, M_ext, noise = model_parameters({"K": "50", "Luz": 0, "np": 5e-10}, free=True)
+    parameters, M_ext, noise = model_parameters({"K": 50, "Luz": 0, "np": 5e-10}, free=True)
     assert (parameters["k"], parameters["alpha_0"], parameters["M_w0"]) == (50.0, 0.0, 0.0)
     assert parameters["alpha_start"] == FREE_ALPHA_START and M_ext == 0.0
     assert noise_sigma(noise, 1e-3) == pytest.approx(math.sqrt(5e-10 / 1e-3))
 
 
 @pytest.mark.parametrize("values, words", [({"Kk": 1}, "unknown parameter 'Kk'"),
-                                           ({"np": -1e-9}, "noise power np must be >= 0"),
-                                           ({"sigma": -1}, "noise sigma must be >= 0"),
+                                           ({"np": -1e-9}, "noise power np = -1e-09 is not allowed: it must be a finite number >= 0"),
+                                           ({"sigma": -1}, "noise sigma = -1.0 is not allowed: it must be a finite number >= 0"),
                                            ({"J": 0}, "J = 0.0 is not allowed")])
 def test_bad_parameters(values, words):
     with pytest.raises(ValueError, match=words):

@@ -18,13 +18,15 @@ import sys
 import numpy as np
 import pyarrow as pa
 
-from .. import parameters as names
+from .._extras import extra_imports
+from .._validate import is_int, require
+from ..errors import FmuError
 from ..analysis.readings import analyze
-from ..fmi.driver import FmuError
 from ..model.parameters import ParameterError, check_parameters
 from ..noise import add_noise, noise_sigma
+from ..parameters import resolve
 from .runners import cached_runner, close_runners, discard_runner
-from .settings import N_HARMONICS, RunSettings, require
+from .settings import N_HARMONICS, RunSettings
 
 # The scalar readings of one run and their Arrow types, in column order.
 READINGS = {
@@ -73,7 +75,7 @@ def make_run(values, settings, guid, labels=None):
     ValueError
         For an unknown name or a value the model does not allow.
     """
-    fmu_values, noise = names.resolve(values)
+    fmu_values, noise = resolve(values)
     noise = {name: float(value) for name, value in noise.items()}
     try:
         full = check_parameters(fmu_values)
@@ -219,12 +221,14 @@ def study_client(workers=None, scheduler=None, client=None):
     if client is not None:
         yield client
         return
-    if workers is not None and workers < 0:
-        raise ValueError(f"workers must be >= 0 (0: no Dask, serially in this process), got {workers}")
+    if workers is not None:
+        require(is_int(workers) and workers >= 0, "workers", "an integer >= 0 (0: no Dask, serially in this process)",
+                workers)
     if workers == 0 and not scheduler:
         yield None
         return
-    from .cluster import dask_client  # imports distributed: only when Dask is used
+    with extra_imports():  # distributed, only when Dask is used: the "studies" extra
+        from .cluster import dask_client
 
     with dask_client(scheduler, workers) as client:
         yield client
