@@ -17,7 +17,8 @@ through the same calls. In one place:
   (anything with ``update(n)``), counts the finished tasks;
 - **Ctrl-C**: the workers ignore SIGINT (a terminal sends it to all of
   them); the caller gets KeyboardInterrupt at once, and leaving the pool
-  stops the workers, running tasks included, within a second;
+  stops the workers, running tasks included, within a second, holding a
+  second Ctrl-C until they are gone;
 - **errors**: an exception of a task is raised in the caller as itself, with
   the worker's traceback as a note, and stops the pool; a worker that dies
   (a crash of the code it runs) raises :class:`WorkerDied`, naming the task.
@@ -40,6 +41,7 @@ import sys
 import traceback
 
 from .errors import WorkerDied
+from .interrupt import deferred_interrupt
 
 # Seconds a worker is given to leave by itself, then to die of SIGTERM, before SIGKILL.
 STOP_TIMEOUT = 0.5
@@ -86,9 +88,10 @@ class ProcessPool:
     def close(self, stop=True):
         """End the workers (``stop``: at once, running tasks included; else once idle) and the local state."""
         workers, self._workers = self._workers, []
-        for worker in workers:
-            worker.end(stop)
-        self._stack.close()
+        with deferred_interrupt():  # a second Ctrl-C would leave the rest running
+            for worker in workers:
+                worker.end(stop)
+            self._stack.close()
 
     # --- running tasks ---------------------------------------------------------
 
@@ -232,6 +235,7 @@ def _work(connection, initializer, payload):
     """A worker's life: its state, then the tasks it is sent until None (or the pipe closes)."""
     # Ctrl-C is the caller's to handle: it stops the workers.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _one_blas_thread()
     with contextlib.ExitStack() as stack:
         try:
             state = _enter(stack, initializer, payload)
@@ -254,6 +258,24 @@ def _work(connection, initializer, payload):
                 connection.send(("done", result))
             except Exception as e:  # of the task, or a result that cannot be pickled
                 connection.send(("failed", (_portable(e), traceback.format_exc())))
+
+
+def _one_blas_thread():
+    """One BLAS/OpenMP thread in this worker, for the libraries loaded already and those loaded later.
+
+    The workers are as many as the cores: a BLAS call's own threads only
+    contend with the other workers. On two busy cores that made a
+    least-squares fit of the paper's runs (a 46600 x 21 Gram matrix) 200
+    times slower than on one thread (0.78 s against 3.5 ms of CPU). Dask's
+    workers do the same (``distributed.nanny.pre-spawn-environ``).
+    """
+    os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))  # read by OpenBLAS, OpenMP, MKL as they load
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)  # those already loaded (a forked worker inherits the caller's)
+
+
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _portable(error):
