@@ -185,19 +185,23 @@ def test_ctrl_c_stops_a_serial_sweep_keeps_what_finished_and_a_restart_runs_the_
     assert len(after) == 12 and not any(after.values()) and before.keys() <= after.keys()
 
 
+RUNS = 160
+
+
 def test_ctrl_c_stops_the_sweep_command_and_records_no_run_as_failed(fmu_path, env, tmp_path):
-    """48 runs, interrupted once the first results are stored (after 10 s: run_sweep's flush_seconds):
-    those that finished since are kept too, as done."""
+    """4 x 40 runs (some 30 s in one process, so that they cannot all be done by then), interrupted once
+    the first results are stored (after 10 s: run_sweep's flush_seconds): those that finished since are
+    kept too, as done."""
     spec, out = tmp_path / "sweep.toml", tmp_path / "out"
-    spec.write_text(SPEC.replace("T_kin = [0.1, 0.2, 0.3]", "T_kin = [0.1, 0.12, 0.14, 0.16, 0.18, 0.2, 0.22, 0.24, "
-                                                            "0.26, 0.28, 0.3, 0.32]"))
+    t_kin = ", ".join(f"{0.1 + 0.005 * i:.3f}" for i in range(RUNS // 4))
+    spec.write_text(SPEC.replace("T_kin = [0.1, 0.2, 0.3]", f"T_kin = [{t_kin}]"))
     command = [sys.executable, "-m", "phaseplane", "sweep", str(spec), "--out", str(out), "--workers", "0",
                "--no-progress", "--fmu", str(fmu_path)]
     run = Interrupted(command, 0.5, env, until=lambda: any((out / "parts").glob("part-*.parquet")))
     assert run.code in SHELL_130 and run.err.endswith("phaseplane: interrupted\n"), run.err
     assert "Traceback" not in run.err and run.reaction < REACTION and run.exit < PROMPT
     rows = _rows(out)
-    assert 0 < len(rows) < 48 and not any(rows.values())  # none recorded as failed
+    assert 0 < len(rows) < RUNS and not any(rows.values())  # none recorded as failed
 
 
 @pytest.mark.parametrize("presses", [1, 50])
