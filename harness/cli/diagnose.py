@@ -22,17 +22,32 @@ def _diagnose(args):
 
     t, M, alpha = read_columns(args)
     report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress)
-    if args.plot:
+    print(json.dumps(report, indent=2) if args.json else _text(report), flush=True)
+    if args.plot and report["evidence"]["models"]:
         from ..plotting.identify import diagnosis_plot
 
-        diagnosis_plot(args.plot, t, M, alpha, report)
-    print(json.dumps(report, indent=2) if args.json else _text(report))
+        diagnosis_plot(args.plot, *_fitted_stretch(t, M, alpha, report), report)
     return 0
+
+
+def _fitted_stretch(t, M, alpha, report):
+    """The finite rows of the record in the stretch the models were fitted to."""
+    import numpy as np
+
+    evidence = report["evidence"]
+    t, M, alpha = (np.asarray(x, dtype=float) for x in (t, M, alpha))
+    keep = np.isfinite(t) & np.isfinite(M) & np.isfinite(alpha)
+    with np.errstate(invalid="ignore"):
+        keep &= (t >= evidence["fitted_from"]) & (t <= evidence["fitted_until"])
+    return t[keep], M[keep], alpha[keep]
 
 
 def _text(report):
     """The two calls with their evidence in a few lines, then the models and the warnings."""
     evidence = report["evidence"]
+    if not evidence["models"]:  # nothing fitted: the angle does not respond
+        return "\n".join([f"{effect.replace('_', ' ')}: undecided: {evidence[effect]['reason']}"
+                          for effect in ("freeplay", "dry_friction")] + [f"warning: {w}" for w in report["warnings"]])
     lines = []
     for effect, estimate, unit in (("freeplay", "alpha_0", "rad"), ("dry_friction", "M_TK0", "N.m")):
         found, confidence = evidence[effect], report["confidence"][effect]
@@ -47,7 +62,9 @@ def _text(report):
     for name, model in evidence["models"].items():
         values = "  ".join(f"{model['estimates'][p]:8.4g}" for p in ("J", "mu", "k", "alpha_0", "M_TK0", "M_TS0"))
         lines.append(f"{name:10s} {model['chi2']:10.1f} {model['bic']:10.1f}   {values}")
-    lines.append(f"noise {evidence['noise_sigma']:.3g} rad, best model {evidence['best_model']}, "
+    noise = evidence["noise"]
+    lines.append(f"noise {noise['kind']} {noise['sigma']:.3g} rad ({evidence['effective_samples']:.0f} independent "
+                 f"of {evidence['fitted_samples']} samples), best model {evidence['best_model']}, "
                  f"{report['wall_s']:.1f} s")
     lines += [f"warning: {w}" for w in report["warnings"]]
     return "\n".join(lines)

@@ -2,38 +2,87 @@
 
 The paper ends on Lissajous figures and Poincaré maps as a tool "to identify
 the vibration reasons". :func:`diagnose` answers its two questions from a
-record (one sine as in the paper, or any input):
+record (one sine as in the paper, or any input), and never calls an effect
+the record cannot show:
 
+0. *The record.* It is checked and cleaned as every reader's is
+   (:func:`phaseplane.analysis.artefacts.prepare_record`: rows that are not
+   finite and outliers left out and reported, impossible time stamps
+   refused); a moment that does not vary is refused (there is nothing the
+   wheel responds to); across a gap the moment is unknown, so the longest
+   stretch without one is fitted. Its noise (kind, size, correlation) is
+   :func:`phaseplane.analysis.noise_model.estimate_noise`'s. An angle that
+   moves less than RESPONSE_SIGMAS noise deviations decides nothing, and is
+   not fitted.
 1. *Nested models.* Four models are fitted to the angle
    (:func:`.estimate.identify`, J, mu, k and the initial state always free):
    linear (alpha_0 = M_TK0 = M_TS0 = 0), freeplay (no friction), friction
    (alpha_0 = 0) and both. Each is then refitted from the others' optima
-   (the effects it lacks set to 0) where such a point fits it better, and a
-   model that contains another is given at most that one's sum of squares:
-   no fit is left in a poorer local minimum than another one reveals.
-2. *Chaos.* Where the fitted motion is chaotic (a change of 1e-6 in J grows
+   (the effects it lacks set to 0) where such a point fits it better, and
+   from its own where its least squares stopped before converging.
+2. *Converged fits only.* A model that contains another fits the record at
+   least as well (its optimum can be the other's): the sums of squares must
+   be ordered so, within ORDER_TOLERANCE units of the likelihood ratio.
+   Where refitting (at most _CONSISTENCY_ROUNDS rounds, within TIME_BUDGET
+   s) leaves them out of order, or a fit that decides an effect has not
+   converged, the effect is undecided: "fits did not converge".
+3. *Chaos.* Where the fitted motion is chaotic (a change of 1e-6 in J grows
    more than tenfold after the first two seconds) an output-error fit of
    the whole record is hopeless; the models are refitted to the record up
    to that horizon, and an effect must then be needed in both contexts.
-3. *Likelihood ratio.* The best model by BIC is compared with itself with
-   each effect toggled: LR is the change of the sum of squares, in units of
-   the residual variance of the model with both. Without the effect LR is
-   about chi^2 with 1 (freeplay) or 2 (friction) degrees of freedom, half of
-   it at 0 (the parameters sit on their bound).
-4. *Calls.* An effect is **present** when LR > PRESENT_LR (25: five standard
-   deviations of one parameter), its estimate is above 0 (95 %) and it acts
-   (the fitted motion reaches beyond the freeplay edges). It is **absent**
-   when the record bounds it (95 %) below a size it would have shown: a
-   tenth of the angle's amplitude for alpha_0, 5 % of the moment's amplitude
-   for M_TK0, with LR or the estimate's own significance below ABSENT_LR
-   (9). Otherwise it is **undecided** (None), with the reason: an angle that
-   never leaves the freeplay, stays on one side of 0 or does not respond to
-   the moment at all, a best model that misfits the record by more than the
-   effect explains, or weak evidence.
-5. *Confidence* of a call: the Schwarz (BIC) approximation of the posterior
-   probability of the model the call chose, 1/(1 + exp(-(LR - dof*ln N)/2))
-   for present, one minus that for absent.
-6. *Features* the paper reads off its figures, as evidence: the flat tops
+4. *Likelihood ratio.* The best model by BIC is compared with itself with
+   each effect toggled: LR is the change of the sum of squares in units of
+   the residual variance of the model with both, times the share of
+   independent samples the noise leaves (:meth:`NoiseModel.effective_size`
+   over N): a residual that follows a correlated (AR(1)) noise sums N
+   samples that are worth only N_eff independent ones, and its sum of
+   squares moves by N/N_eff times what independent noise would. Without the
+   effect LR is then about chi^2 with 1 (freeplay) or 2 (friction) degrees
+   of freedom, however long the record and whatever the noise's
+   correlation. The 95 % intervals of the estimates are widened by
+   sqrt(N/N_eff) for the same reason.
+5. *The record's resolution.* An effect smaller than what the rest of the
+   record is uncertain about cannot be told from it, whatever the
+   statistics say:
+
+   - freeplay: outside the band, a dead zone alpha_0 is the linear spring
+     k alpha plus the square wave -k alpha_0 sgn(alpha). A linear fit
+     absorbs its first harmonic into a softer k; what is left is its third
+     harmonic, 4/(3 pi) alpha_0/A ~ 0.4 alpha_0/A of the spring moment at
+     the angle amplitude A. At alpha_0 = A/10 that is 4 %: the size of the
+     model errors a measured record carries (a moment column noisy by
+     1-5 %, the moment between samples reconstructed, the encoder's steps),
+     so the floor is a tenth of the angle's amplitude, and never below the
+     encoder's step;
+   - dry friction: M_TK0 sgn(alpha') enters the equation of motion as a
+     moment, beside the measured one; it is told from an error of the
+     moment column only when larger than that error, up to 5 % of the
+     moment's amplitude for a transducer: the floor is 5 % of the moment's
+     amplitude.
+
+   Amplitudes are half the range between the 0.5 and 99.5 percentiles (of
+   the best model's angle, of the moment).
+6. *Calls.* An effect is **present** when LR > PRESENT_LR (25: five standard
+   deviations of one parameter), its estimate's interval is above 0 (95 %),
+   the estimate is above the floor, and it acts (the fitted motion reaches
+   beyond the freeplay edges); LR above the floor but the estimate below it
+   is undecided, "the effect is below the record's resolution". It is
+   **absent** when the record bounds it (95 %) below the floor, with LR or
+   the estimate's own significance below ABSENT_LR (9). Otherwise it is
+   **undecided** (None), with the reason: an angle that never leaves the
+   freeplay, stays on one side of 0 or does not respond to the moment at
+   all, fits that did not converge, a best model that misfits the record by
+   more than the effect explains, or weak evidence.
+7. *Confidence* of a call: the probability that it is right, as the product
+   of two: that the record needs the model the call chose (the Schwarz (BIC)
+   approximation of its posterior probability against the model with the
+   effect toggled, 1/(1 + exp(-(LR - dof ln N_eff)/2)) for present, one
+   minus that for absent), and that the effect lies on the called side of
+   the floor (normal, from the widened 95 % interval: Phi((estimate -
+   floor)/se) for present, Phi((floor - estimate)/se) for absent).
+   benchmarks/diagnose_confusion.py checks it on measured records made
+   outside the project: of the calls at confidence >= 0.99, the share right.
+8. *Features* the paper reads off its figures, as evidence: the flat tops
    where the wheel sticks (the fitted friction model's stick phases, where
    the record's angle follows it and not the model without friction), the
    slope change of the restoring moment across the dead zone (stiffness
@@ -43,42 +92,48 @@ record (one sine as in the paper, or any input):
    distortion of the steady response (single-sine input).
 """
 
-import contextlib
 import math
-import multiprocessing
 import sys
 import time
+from types import SimpleNamespace
 
 import numpy as np
-from scipy import optimize, signal, special
+from scipy import signal, special, stats
 
-from .. import _validate
+from ..analysis.artefacts import prepare_record
+from ..analysis.forcing import forcing_frequency
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
 from ..model.model import StepError
+from ..process_pool import ProcessPool
 from .compiled import solver
-from .estimate import PROGRESS_DELAY, dominant_frequency_share, fitted_angle, identify, noise_sigma
+from .estimate import PROGRESS_DELAY, fitted_angle, identify
 
 # The nested models: the parameters each holds at zero, and the effects each has.
 MODELS = {"linear": {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}, "freeplay": {"M_TK0": 0.0, "M_TS0": 0.0},
           "friction": {"alpha_0": 0.0}, "both": {}}
 _EFFECTS = {"linear": frozenset(), "freeplay": frozenset({"freeplay"}), "friction": frozenset({"dry_friction"}),
             "both": frozenset({"freeplay", "dry_friction"})}
+# Which model contains which (one effect more): (smaller, bigger).
+_NESTED = (("linear", "freeplay"), ("linear", "friction"), ("freeplay", "both"), ("friction", "both"))
 # Free quantities of each: J, mu, k and the initial state, then alpha_0, M_TK0 and M_TS0 - M_TK0.
 _FREE = {"linear": 5, "freeplay": 6, "friction": 7, "both": 8}
 _DOF = {"freeplay": 1, "dry_friction": 2}
 PRESENT_LR, ABSENT_LR = 25.0, 9.0
-# The size below which a bounded effect counts as absent, relative to the angle's / the moment's amplitude.
+# The record's resolution (module docstring, 5): shares of the angle's and of the moment's amplitude.
 FREEPLAY_RESOLUTION, FRICTION_RESOLUTION = 0.1, 0.05
+_BELOW_RESOLUTION = "the effect is below the record's resolution"
+# Rows a record needs.
+MIN_SAMPLES = 20
 # An angle whose motion is below this many noise deviations shows neither effect.
 RESPONSE_SIGMAS = 5.0
-# An input with this share of its power in one line is a single sine (Poincaré map, harmonics).
+# An input with this share of its power in its first harmonic is a single sine (Poincaré map, harmonics).
 SINGLE_SINE_SHARE = 0.9
 # The Poincaré map reads a period from this many points on.
 MIN_MAP_POINTS = 8
 # A stick phase of the fitted model: at least this many samples of constant angle.
 _STICK_SAMPLES = 5
-# The best model misfits when its residual exceeds the noise (third differences) by this factor;
+# The best model misfits when its residual exceeds the noise by this factor;
 # then an effect counts only if it explains more than the misfit, and none is called absent.
 MISFIT_RATIO = 1.1
 _MISFIT = ("LR {lr:.0f} against a misfit of the best model of chi2 {misfit:.0f}: what the record needs cannot be "
@@ -89,8 +144,13 @@ PREDICTABLE_GROWTH, MIN_HORIZON = 10.0, 2.0
 # Least-squares tolerance of the fits: their sums of squares to about 0.01 of the noise variance, ample
 # against the thresholds of the calls (and half the time of identify's default).
 _TOLERANCE = 1e-6
-# Rounds of refitting each model from the others' optima, and the gain (chi^2) a start must promise.
-_CONSISTENCY_ROUNDS, _REFIT_GAIN = 2, 1.0
+# Rounds of refitting each model from the others' optima (and from its own, where not converged), and the
+# gain (in units of the LR) a start must promise.
+_CONSISTENCY_ROUNDS, _REFIT_GAIN = 3, 1.0
+# Nested sums of squares count as ordered within this many units of the LR (far below ABSENT_LR).
+ORDER_TOLERANCE = 1.0
+# Seconds after which no further round of refits starts (the fits then decide what they can).
+TIME_BUDGET = 40.0
 
 
 def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
@@ -99,11 +159,11 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
     Parameters
     ----------
     t : array_like
-        Sample times, s, strictly increasing.
+        Sample times, s, increasing (gaps, rows not finite and outliers allowed: see the module docstring).
     M : array_like
-        Moment M_w applied to the wheel, N.m (held over each sample step).
+        Moment M_w applied to the wheel, N.m, varying.
     alpha : array_like
-        Measured angle, rad (white measurement noise allowed).
+        Measured angle, rad (measurement noise allowed: white, coloured, quantised).
     seed : int
         Seed of the fits' global stage.
     workers : int
@@ -118,28 +178,83 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
         when the record cannot decide), ``confidence`` {same keys: the
         probability that the call is right, None if undecided},
         ``evidence`` {``freeplay``, ``dry_friction``: the call, the
-        reason, the likelihood ratios, the estimate with its 95 % interval,
-        the size the record resolves, and the features; ``models``: each
-        model's chi^2, BIC, estimates and initial state; ``best_model``,
-        ``sensitivity_growth``, ``fitted_until`` (s) and ``fitted_samples``
-        (the part of the record fitted: all, unless the motion is chaotic),
-        ``noise_sigma``, ``residual_sigma`` (rad), ``angle_amplitude``
-        (rad), ``moment_amplitude`` (N.m), ``poincare``, ``thd``},
-        ``warnings`` (list of str) and ``wall_s``.
+        reason, the likelihood ratios, the estimate with its 95 % interval
+        (widened for correlated noise), the size the record resolves, and
+        the features; ``models``: each model's chi^2, BIC, estimates,
+        initial state and whether its fit converged; ``ordered`` (the
+        nested sums of squares in order), ``best_model``,
+        ``sensitivity_growth``, ``fitted_from`` and ``fitted_until`` (s)
+        and ``fitted_samples`` (the part of the record fitted: all, unless
+        it has gaps or the motion is chaotic), ``noise`` {``kind``,
+        ``sigma``, ``correlation_time``, ``quantum``} and ``noise_sigma``,
+        ``effective_samples``, ``residual_sigma`` (rad),
+        ``angle_amplitude`` (rad), ``moment_amplitude`` (N.m),
+        ``poincare``, ``thd``}, ``warnings`` (list of str) and ``wall_s``.
+
+    Raises
+    ------
+    ValueError
+        In one line, for a record that cannot be read (too few rows, time
+        stamps no clock gives, mostly damage, a moment that does not vary).
     """
     from tqdm import tqdm
 
-    t, M, alpha = _validate.record(t, min_samples=16, M=M, alpha=alpha)
     started = time.perf_counter()
-    with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
-        fits = _fit_models(t, M, alpha, seed, workers, bar)
-        growth, horizon = _sensitivity(t, M, fits[_best(fits)])
-        if horizon < t[-1]:  # refit where the record is still predictable
-            kept = t <= horizon
-            fits = _fit_models(t[kept], M[kept], alpha[kept], seed, workers, bar)
-    report = _calls(t, M, alpha, fits, growth, horizon)
+    t, M, alpha, noise, warnings = _prepare(t, M, alpha)
+    motion = math.sqrt(max(float(np.var(alpha)) - noise.sigma ** 2, 0.0))
+    if not motion > RESPONSE_SIGMAS * noise.sigma:
+        report = _unresponsive(t, alpha, noise, motion, warnings)
+    else:
+        deadline = started + TIME_BUDGET
+        with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
+            fits = _fit_models(t, M, alpha, noise, seed, workers, bar, deadline)
+            growth, horizon = _sensitivity(t, M, fits[_best(fits, noise)])
+            if horizon < t[-1]:  # refit where the record is still predictable
+                kept = t <= horizon
+                fits = _fit_models(t[kept], M[kept], alpha[kept], noise, seed, workers, bar, deadline)
+        report = _calls(t, M, alpha, fits, growth, horizon, noise, warnings)
     report["wall_s"] = time.perf_counter() - started
     return report
+
+
+def _prepare(t, M, alpha):
+    """(t, M, alpha, noise model of alpha, warnings): the stretch of the record that is fitted."""
+    record = prepare_record(t, {"M_w": M, "alpha": alpha}, min_samples=MIN_SAMPLES, may_be_constant=("M_w", "alpha"))
+    t, M, alpha = record.t, record.columns["M_w"], record.columns["alpha"]
+    if np.ptp(M) == 0:
+        raise ValueError(f"the moment M_w is constant ({M[0]:g} N.m) over the whole record: diagnose tells the "
+                         "effects from the response to a moment that varies")
+    warnings = list(record.warnings)
+    if record.gaps:
+        edges = np.concatenate([[0], np.searchsorted(t, [gap.start for gap in record.gaps], side="right"), [t.size]])
+        longest = int(np.argmax(np.diff(edges)))
+        first, end = int(edges[longest]), int(edges[longest + 1])
+        if end - first < MIN_SAMPLES:
+            raise ValueError(f"the longest stretch of the record without a gap has {end - first} samples; "
+                             f"diagnose needs at least {MIN_SAMPLES}")
+        warnings.append(f"the moment over a gap is unknown: the models are fitted to the longest stretch without "
+                        f"one, t = {t[first]:.6g} to {t[end - 1]:.6g} s ({end - first} of {t.size} samples)")
+        t, M, alpha = t[first:end], M[first:end], alpha[first:end]
+    return t, M, alpha, record.noise["alpha"], warnings
+
+
+def _unresponsive(t, alpha, noise, motion, warnings):
+    """The report for an angle that does not respond to the moment: nothing is fitted, nothing decided."""
+    sigma = noise.sigma
+    still = np.ptp(alpha) == 0 or (noise.kind == "quantised" and np.ptp(alpha) <= noise.quantum)
+    reason = (f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over the whole record (stuck, or "
+              f"a shaft too stiff to show)" if still else
+              f"the angle hardly responds to the moment (its motion is {motion / max(sigma, 1e-300):.1f} noise "
+              f"deviations)")
+    warnings.append(f"{reason}: neither freeplay nor dry friction can be seen (a wheel held by static friction "
+                    f"and a stiff shaft look the same)")
+    found = {"call": "undecided", "reason": reason}
+    return {"freeplay": None, "dry_friction": None, "confidence": {"freeplay": None, "dry_friction": None},
+            "evidence": {"freeplay": dict(found), "dry_friction": dict(found), "models": {}, "best_model": None,
+                         "fitted_from": float(t[0]), "fitted_until": float(t[-1]), "fitted_samples": int(t.size),
+                         "noise": noise.as_dict(), "noise_sigma": float(sigma), "angle_amplitude": _amplitude(alpha),
+                         "poincare": None, "thd": None},
+            "warnings": warnings}
 
 
 def _sensitivity(t, M, fit):
@@ -163,71 +278,91 @@ def _sensitivity(t, M, fit):
     return float(np.max(change) / scale), float(t[beyond[0]] if beyond.size else t[-1])
 
 
-def _best(fits):
-    """The model of least BIC (the simpler one on a tie)."""
+def _units(fits, noise):
+    """(samples N, independent samples N_eff, the sum of squares (rad^2) worth one unit of the LR).
+
+    The unit is the residual variance of the model with both effects (the
+    least sum of squares over N - 8) times N/N_eff (module docstring, 4).
+    """
     n = next(iter(fits.values()))["residual"]["samples"]
+    n_eff = noise.effective_size(n)
+    least = min(_ssr(fit) for fit in fits.values())
+    return n, n_eff, max(least / max(n - _FREE["both"], 1), 1e-300) * n / n_eff
+
+
+def _best(fits, noise):
+    """The model of least BIC (the simpler one on a tie)."""
+    n, n_eff, unit = _units(fits, noise)
     ssr = _nested_ssr({name: _ssr(fit) for name, fit in fits.items()})
-    s2 = ssr["both"] / max(n - _FREE["both"], 1)
-    return min(fits, key=lambda name: (ssr[name] / s2 + _FREE[name] * math.log(n), _FREE[name]))
+    return min(fits, key=lambda name: (ssr[name] / unit + _FREE[name] * math.log(n_eff), _FREE[name]))
 
 
-def _fit_models(t, M, alpha, seed, workers, bar):
-    """The four models fitted (in ``workers`` processes, one fit each); then each refitted from another's
-    optimum (the effects it lacks set to 0) wherever that point fits better than its own fit by more
-    than _REFIT_GAIN (chi^2), so that no fit is left in a poorer local minimum than another one shows."""
+def _fit_models(t, M, alpha, noise, seed, workers, bar, deadline):
+    """The four models fitted (in ``workers`` processes, one fit each), then refitted until consistent.
+
+    Each is refitted from another's optimum (the effects it lacks set to 0)
+    wherever that point fits better than its own fit by more than
+    _REFIT_GAIN units of the LR, and from its own optimum where its least
+    squares stopped before converging; rounds go on while a refit improves
+    something or the nested sums of squares are out of order, at most
+    _CONSISTENCY_ROUNDS of them, none started after ``deadline``
+    (time.perf_counter() s).
+    """
     bar.set_description_str("diagnose: fitting the four models")
-    with _fit_pool((t, M, alpha, seed), workers) as fit:
-        fits = dict(zip(MODELS, fit([(name, {}) for name in MODELS])))
-        bar.update(len(MODELS))
-        gain = _REFIT_GAIN * noise_sigma(alpha) ** 2
+    solver()  # compiled (or loaded) here, before the workers are forked
+    counter = SimpleNamespace(update=bar.update)  # a tqdm bar of no total has no truth value
+    with ProcessPool(workers if workers > 1 else 0, payload=(t, M, alpha, seed)) as pool:
+        fits = dict(zip(MODELS, pool.map(_fit, [(name, {}) for name in MODELS], progress=counter)))
         for _ in range(_CONSISTENCY_ROUNDS):
-            tasks = []
+            gain = _REFIT_GAIN * _units(fits, noise)[2]
+            tasks = [(name, {"start": _optimum(fits[name]), "global_iterations": 0})
+                     for name in MODELS if not _converged(fits[name])]
             for name, fixed in MODELS.items():
                 for other in MODELS:
-                    start = {**fits[other]["estimates"], **fits[other]["initial_state"]["estimates"], **fixed}
+                    start = {**_optimum(fits[other]), **fixed}
                     if other != name and _ssr_at(start, t, M, alpha) < _ssr(fits[name]) - gain:
                         tasks.append((name, {"start": start, "global_iterations": 0}))
+            if not tasks or time.perf_counter() > deadline:
+                break
             bar.set_description_str("diagnose: refitting from the other models' optima")
             improved = False
-            for (name, _), refit in zip(tasks, fit(tasks)):
-                if _ssr(refit) < _ssr(fits[name]) - gain:
+            for (name, _), refit in zip(tasks, pool.map(_fit, tasks, progress=counter)):
+                if _ssr(refit) < _ssr(fits[name]) - gain or (not _converged(fits[name]) and _converged(refit)
+                                                             and _ssr(refit) <= _ssr(fits[name]) + gain):
                     fits[name], improved = refit, True
-            bar.update(len(tasks))
-            if not improved:
+            if not improved and not _disorder(fits, noise):
                 break
     return fits
 
 
-_WORKER_RECORD = None
-
-
-def _init_worker(record):
-    global _WORKER_RECORD
-    _WORKER_RECORD = record
-
-
-def _fit_task(task):
-    return _fit(_WORKER_RECORD, task)
-
-
 def _fit(record, task):
-    """One model fitted to ``record = (t, M, alpha, seed)``: ``task = (model name, options of identify)``."""
+    """One model fitted to ``record = (t, M, alpha, seed)``: ``task = (model name, options of identify)``.
+
+    The one call of the fits (:func:`.estimate.identify`): what diagnose needs of it is a report with
+    ``estimates``, ``ci95``, ``initial_state``, ``residual`` {``rms``, ``samples``} and its convergence
+    (:func:`_converged`).
+    """
     t, M, alpha, seed = record
     name, options = task
-    # The M_TS0 profile (models with friction) is what finds their optimum on a single sine: mu, M_TK0
-    # and M_TS0 trade against each other along a valley that least squares at one M_TS0 misses.
     return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
 
 
-@contextlib.contextmanager
-def _fit_pool(record, workers):
-    """``fit(tasks)``: the fits of :func:`_fit_task`, in order, in ``workers`` processes (or here)."""
-    if workers <= 1:
-        yield lambda tasks: [_fit(record, task) for task in tasks]
-        return
-    solver()  # compiled (or loaded) here, before the workers are forked
-    with multiprocessing.Pool(workers, _init_worker, (record,)) as pool:
-        yield lambda tasks: pool.map(_fit_task, tasks, chunksize=1)
+def _converged(fit):
+    """Whether the fit's least squares converged (not stopped by its evaluation limit)."""
+    if "converged" in fit:  # a fit that reports its own convergence
+        return bool(fit["converged"])
+    return fit["stages"]["local"]["status"] != 0
+
+
+def _optimum(fit):
+    """A fit's parameters and initial state, as a start of another fit."""
+    return {**fit["estimates"], **fit["initial_state"]["estimates"]}
+
+
+def _disorder(fits, noise):
+    """The nested pairs (smaller, bigger) whose bigger model fits worse by more than ORDER_TOLERANCE units of the LR."""
+    unit = _units(fits, noise)[2]
+    return [(small, big) for small, big in _NESTED if _ssr(fits[big]) > _ssr(fits[small]) + ORDER_TOLERANCE * unit]
 
 
 def _ssr(fit):
@@ -243,59 +378,61 @@ def _ssr_at(values, t, M, alpha):
     return float(error @ error)
 
 
-def _calls(t, M, alpha, fits, growth, horizon):
+def _calls(t, M, alpha, fits, growth, horizon, noise, warnings):
     """The report of :func:`diagnose` from the four fits (reports of identify by model name) on the
     record up to ``horizon`` (s), the fitted motion's sensitivity ``growth`` (see :func:`_sensitivity`)."""
-    warnings, t_end = [], t[-1]
+    t_end = t[-1]
     if horizon < t_end:
         warnings.append(f"the response is chaotic (the effect of a change of 1e-6 in J grows {growth:.0f} times "
                         f"after the first {MIN_HORIZON:g} s): the models are fitted to its first "
                         f"{horizon - t[0]:.3g} s only")
         kept = t <= horizon
         t, M, alpha = t[kept], M[kept], alpha[kept]
-    n = alpha.size
+    n, n_eff, unit = _units(fits, noise)
     ssr = _nested_ssr({name: _ssr(fit) for name, fit in fits.items()})
-    s2 = ssr["both"] / max(n - _FREE["both"], 1)
     angles = {name: fitted_angle(fit, t, M) for name, fit in fits.items()}
-    best = _best(fits)
-    sigma = noise_sigma(alpha)
-    scales = {"angle": _amplitude(angles[best]), "moment": _amplitude(M)}
-    motion = math.sqrt(max(float(np.var(alpha)) - sigma * sigma, 0.0))
-    responds = motion > RESPONSE_SIGMAS * sigma
-    if not responds:
-        warnings.append(f"the angle hardly responds to the moment (its motion is {motion / sigma:.1f} noise "
-                        f"deviations): neither freeplay nor dry friction can be seen (a wheel held by static "
-                        f"friction and a stiff shaft look the same)")
-    residual_sigma = math.sqrt(s2)
+    best = _best(fits, noise)
+    sigma = noise.sigma
+    context = {"scales": {"angle": _amplitude(angles[best]), "moment": _amplitude(M)}, "noise": noise,
+               "widen": math.sqrt(n / n_eff), "unconverged": _unconverged(fits, noise)}
+    residual_sigma = math.sqrt(ssr["both"] / max(n - _FREE["both"], 1))
     # A best model that leaves more than the noise: what it leaves unexplained, in the LR's units.
-    misfit = None
+    context["misfit"] = None
     if residual_sigma > MISFIT_RATIO * sigma:
-        misfit = (ssr[best] - (n - _FREE[best]) * sigma * sigma) / s2
+        context["misfit"] = (ssr[best] - (n - _FREE[best]) * sigma * sigma) / unit
         warnings.append(f"even the best model leaves a residual of {residual_sigma:.3g} rad against the noise's "
                         f"{sigma:.3g} rad: part of the record is not this model's; an effect counts only if it "
-                        f"explains more than that part (chi2 {misfit:.0f})")
-    tests = {effect: _test(effect, best, ssr, s2, chaotic=horizon < t_end) for effect in _DOF}
-    evidence = {"freeplay": _freeplay(t, M, alpha, fits, angles, tests["freeplay"], best, scales, responds,
-                                      misfit),
-                "dry_friction": _friction(t, M, alpha, fits, angles, tests["dry_friction"], scales, sigma,
-                                          responds, misfit)}
+                        f"explains more than that part (chi2 {context['misfit']:.0f})")
+    tests = {effect: _test(effect, best, ssr, unit, chaotic=horizon < t_end) for effect in _DOF}
+    evidence = {"freeplay": _freeplay(t, M, alpha, fits, angles, tests["freeplay"], best, context),
+                "dry_friction": _friction(t, M, alpha, fits, angles, tests["dry_friction"], context)}
     calls, confidence = {}, {}
     for effect, found in evidence.items():
         calls[effect] = {"present": True, "absent": False}.get(found["call"])
-        confidence[effect] = _confidence(effect, found, n)
-        if found["call"] == "undecided" and responds:
+        confidence[effect] = _confidence(effect, found, n_eff)
+        if found["call"] == "undecided":
             warnings.append(f"{effect.replace('_', ' ')}: {found['reason']}")
     decay_rate = 0.5 * fits[best]["estimates"]["mu"] / fits[best]["estimates"]["J"]
-    evidence.update(models=_models(fits, ssr, s2, n), best_model=best, sensitivity_growth=growth,
-                    fitted_until=float(t[-1]), fitted_samples=n, noise_sigma=sigma,
-                    residual_sigma=residual_sigma, angle_amplitude=scales["angle"],
-                    moment_amplitude=scales["moment"], **_periodic_features(t, M, alpha, sigma, decay_rate))
+    evidence.update(models=_models(fits, ssr, unit, n_eff), ordered=not _disorder(fits, noise), best_model=best,
+                    sensitivity_growth=growth, fitted_from=float(t[0]), fitted_until=float(t[-1]), fitted_samples=n,
+                    noise=noise.as_dict(), noise_sigma=sigma, effective_samples=n_eff, residual_sigma=residual_sigma,
+                    angle_amplitude=context["scales"]["angle"], moment_amplitude=context["scales"]["moment"],
+                    **_periodic_features(t, M, alpha, noise, decay_rate))
     return {"freeplay": calls["freeplay"], "dry_friction": calls["dry_friction"], "confidence": confidence,
             "evidence": evidence, "warnings": warnings}
 
 
+def _unconverged(fits, noise):
+    """Model name -> why its fit cannot be used (not converged, or worse than a model it contains)."""
+    out = {name: "its least squares stopped before converging" for name, fit in fits.items() if not _converged(fit)}
+    for small, big in _disorder(fits, noise):
+        out.setdefault(big, f"it fits worse than the {small} model it contains (sum of squares "
+                            f"{_ssr(fits[big]):.4g} against {_ssr(fits[small]):.4g} rad^2)")
+    return out
+
+
 def _nested_ssr(ssr):
-    """Sums of squares made monotone in the nesting: a model fits at least as well as those it contains."""
+    """Sums of squares made monotone in the nesting (within ORDER_TOLERANCE: _disorder tells the rest)."""
     out = dict(ssr)
     out["freeplay"] = min(ssr["freeplay"], ssr["linear"])
     out["friction"] = min(ssr["friction"], ssr["linear"])
@@ -309,14 +446,15 @@ def _amplitude(x):
     return float(0.5 * (high - low))
 
 
-def _test(effect, best, ssr, s2, chaotic):
+def _test(effect, best, ssr, unit, chaotic):
     """The likelihood-ratio test of ``effect``: the best model (BIC) against itself with the effect toggled.
 
     Returns {"without", "with": model names, "tested": which LR decides,
     "likelihood_ratio": LR of that pair, "likelihood_ratios": LR in both
-    contexts ("without -> with")}. For
-    a ``chaotic`` record, whose fits may fail, the LR is the smaller of the
-    two contexts: the effect must be needed whatever the other one is.
+    contexts ("without -> with")}; ``unit``: the sum of squares worth one
+    unit of LR (:func:`_units`). For a ``chaotic`` record, whose fits may
+    fail, the LR is the smaller of the two contexts: the effect must be
+    needed whatever the other one is.
     """
     pair = {}
     for name, effects in _EFFECTS.items():
@@ -326,8 +464,8 @@ def _test(effect, best, ssr, s2, chaotic):
     for name, effects in _EFFECTS.items():
         if effect in effects:
             without = next(n for n, e in _EFFECTS.items() if e == effects - {effect})
-            ratios[f"{without} -> {name}"] = (ssr[without] - ssr[name]) / s2
-    lr = min(ratios.values()) if chaotic else (ssr[pair["without"]] - ssr[pair["with"]]) / s2
+            ratios[f"{without} -> {name}"] = (ssr[without] - ssr[name]) / unit
+    lr = min(ratios.values()) if chaotic else (ssr[pair["without"]] - ssr[pair["with"]]) / unit
     tested = "the smaller of both contexts" if chaotic else f"{pair['without']} -> {pair['with']}"
     return {**pair, "tested": tested, "likelihood_ratio": lr, "likelihood_ratios": ratios}
 
@@ -337,41 +475,61 @@ def _evidence(test):
             "likelihood_ratios": test["likelihood_ratios"]}
 
 
-def _freeplay(t, M, alpha, fits, angles, test, best, scales, responds, misfit):
+def _widened(estimate, ci, factor):
+    """A 95 % interval [low, high] widened about ``estimate`` by ``factor`` (None stays None)."""
+    if ci is None:
+        return None
+    return [estimate - factor * (estimate - ci[0]), estimate + factor * (ci[1] - estimate)]
+
+
+def _not_converged(test, context):
+    """The reason an effect's test cannot be used, or None: a fit it compares did not converge."""
+    for name in (test["with"], test["without"]):
+        if name in context["unconverged"]:
+            return f"fits did not converge: the {name} model's fit cannot be used ({context['unconverged'][name]})"
+    return None
+
+
+def _freeplay(t, M, alpha, fits, angles, test, best, context):
     fit, angle, lr = fits[test["with"]], angles[test["with"]], test["likelihood_ratio"]
-    alpha_0, ci = fit["estimates"]["alpha_0"], fit["ci95"]["alpha_0"]
-    resolution = FREEPLAY_RESOLUTION * scales["angle"]
+    alpha_0 = fit["estimates"]["alpha_0"]
+    ci = _widened(alpha_0, fit["ci95"]["alpha_0"], context["widen"])
+    amplitude, noise = context["scales"]["angle"], context["noise"]
+    resolution = max(FREEPLAY_RESOLUTION * amplitude, noise.quantum)
     reaches = float(np.max(np.abs(angle))) > alpha_0
     straddles = float(np.min(angle)) < -resolution and float(np.max(angle)) > resolution
     found = {"alpha_0": alpha_0, "alpha_0_ci95": ci, **_evidence(test), "resolution": resolution,
-             "reaches_edges": reaches,
-             "restoring_moment": _restoring_moment(t, M, alpha, fits[best], alpha_0, scales["angle"])}
-    if not responds:
-        call, reason = "undecided", "no response"
+             "reaches_edges": reaches, "restoring_moment": _restoring_moment(t, M, alpha, fits[best], alpha_0,
+                                                                             amplitude)}
+    unusable = _not_converged(test, context)
+    if unusable:
+        call, reason = "undecided", unusable
     elif not straddles:
         call, reason = "undecided", ("the angle stays on one side of 0: a freeplay cannot be told from an offset "
                                      "of the angle")
     else:
-        call, reason = _decide("freeplay", lr, [ci], resolution, misfit)
+        call, reason = _decide("freeplay", lr, alpha_0, [ci], resolution, context["misfit"])
         if call == "present" and not reaches:
             call, reason = "undecided", ("the angle stays inside the fitted freeplay: amplitude too small to reach "
                                          "the freeplay edges, freeplay cannot be told from a missing spring")
     return {"call": call, "reason": reason, **found}
 
 
-def _friction(t, M, alpha, fits, angles, test, scales, sigma, responds, misfit):
+def _friction(t, M, alpha, fits, angles, test, context):
     fit, lr, without = fits[test["with"]], test["likelihood_ratio"], test["without"]
     M_TK0, M_TS0 = fit["estimates"]["M_TK0"], fit["estimates"]["M_TS0"]
-    ci, ci_static = fit["ci95"]["M_TK0"], fit["ci95"]["M_TS0"]
-    resolution = FRICTION_RESOLUTION * scales["moment"]
+    ci = _widened(M_TK0, fit["ci95"]["M_TK0"], context["widen"])
+    ci_static = _widened(M_TS0, fit["ci95"]["M_TS0"], context["widen"])
+    resolution = FRICTION_RESOLUTION * context["scales"]["moment"]
     found = {"M_TK0": M_TK0, "M_TK0_ci95": ci, "M_TS0": M_TS0, "M_TS0_ci95": ci_static, **_evidence(test),
              "resolution": resolution,
-             "stick_phases": _stick_phases(t, alpha, angles[test["with"]], angles[without], sigma),
+             "stick_phases": _stick_phases(t, alpha, angles[test["with"]], angles[without], context["noise"].sigma),
              "static_friction_acts_above": _reversal_moment(M, angles[without], fits[without])}
-    if not responds:
-        call, reason = "undecided", "no response"
+    unusable = _not_converged(test, context)
+    if unusable:
+        call, reason = "undecided", unusable
     else:
-        call, reason = _decide("dry_friction", lr, [ci, ci_static], resolution, misfit)
+        call, reason = _decide("dry_friction", lr, M_TK0, [ci, ci_static], resolution, context["misfit"])
     return {"call": call, "reason": reason, **found}
 
 
@@ -382,13 +540,15 @@ _WORDS = {"freeplay": ("alpha_0", "rad", "a tenth of the angle's amplitude",
                            "the friction does not show beside the viscous damping")}
 
 
-def _decide(effect, lr, intervals, resolution, misfit):
-    """(call, reason) from the likelihood ratio and the 95 % intervals of the effect's parameters.
+def _decide(effect, lr, estimate, intervals, resolution, misfit):
+    """(call, reason) from the likelihood ratio, the estimate and the 95 % intervals of the effect's parameters.
 
     ``intervals``: the main parameter's first (alpha_0; M_TK0), then any
     other that shows the effect (M_TS0); None where a parameter has no
-    influence. Present: LR > PRESENT_LR and some interval above 0 (and,
-    with a misfit, LR above it). Absent: the main interval below the
+    influence. Present: LR > PRESENT_LR, some interval above 0, the
+    ``estimate`` (alpha_0; M_TK0) at or above the ``resolution`` and, with a
+    misfit, LR above it; the same with the estimate below the resolution
+    is undecided (_BELOW_RESOLUTION). Absent: the main interval below the
     ``resolution`` and either LR < ABSENT_LR or the estimate within three
     of its standard errors of 0 (the staircase of a stick-slip fit can lift
     LR a little where the linearised interval says nothing is there).
@@ -397,7 +557,11 @@ def _decide(effect, lr, intervals, resolution, misfit):
     what = effect.replace("_", " ")
     ci = intervals[0]
     if lr > PRESENT_LR and any(i is not None and i[0] > 0.0 for i in intervals) and (misfit is None or lr > misfit):
-        return "present", f"LR {lr:.0f} > {PRESENT_LR:g}, the estimate above 0 (95 %): the record needs the {what}"
+        if estimate < resolution:
+            return "undecided", (f"{_BELOW_RESOLUTION}: LR {lr:.0f}, but {name} = {estimate:.3g} {unit} is below "
+                                 f"{size} ({resolution:.3g} {unit})")
+        return "present", (f"LR {lr:.0f} > {PRESENT_LR:g}, the estimate above 0 (95 %) and above {size}: the record "
+                           f"needs the {what}")
     if misfit is not None:
         return "undecided", _MISFIT.format(lr=lr, misfit=misfit)
     if ci is None:
@@ -405,23 +569,29 @@ def _decide(effect, lr, intervals, resolution, misfit):
     if ci[1] > resolution:
         return "undecided", (f"the record bounds {name} only below {ci[1]:.3g} {unit} (95 %), more than {size} "
                              f"({resolution:.3g} {unit})")
-    estimate, error = 0.5 * (ci[0] + ci[1]), (ci[1] - ci[0]) / (2.0 * 1.96)
-    if lr < PRESENT_LR and (lr < ABSENT_LR or (estimate / error) ** 2 < ABSENT_LR):
+    centre, error = 0.5 * (ci[0] + ci[1]), (ci[1] - ci[0]) / (2.0 * 1.96)
+    if lr < PRESENT_LR and (lr < ABSENT_LR or (centre / error) ** 2 < ABSENT_LR):
         return "absent", (f"{name} < {ci[1]:.3g} {unit} (95 %), below {size} ({resolution:.3g} {unit}); "
                           f"LR {lr:.1f}")
     return "undecided", f"weak evidence: LR {lr:.1f}, {name} in [{ci[0]:.3g}, {ci[1]:.3g}] {unit} (95 %)"
 
 
-def _confidence(effect, found, samples):
-    """BIC approximation of the probability that the call is right; None if undecided."""
+def _confidence(effect, found, n_eff):
+    """The probability that the call is right (module docstring, 7); None if undecided."""
     if found["call"] == "undecided":
         return None
-    present = float(special.expit(0.5 * (found["likelihood_ratio"] - _DOF[effect] * math.log(samples))))
-    return present if found["call"] == "present" else 1.0 - present
+    needed = float(special.expit(0.5 * (found["likelihood_ratio"] - _DOF[effect] * math.log(n_eff))))
+    estimate, ci = found[_WORDS[effect][0]], found[f"{_WORDS[effect][0]}_ci95"]
+    error = max((ci[1] - ci[0]) / (2.0 * 1.96), 1e-300) if ci is not None else math.inf
+    margin = (estimate - found["resolution"]) / error
+    if found["call"] == "present":
+        return needed * float(stats.norm.cdf(margin))
+    return (1.0 - needed) * float(stats.norm.cdf(-margin))
 
 
-def _models(fits, ssr, s2, n):
-    return {name: {"chi2": ssr[name] / s2, "free": _FREE[name], "bic": ssr[name] / s2 + _FREE[name] * math.log(n),
+def _models(fits, ssr, unit, n_eff):
+    return {name: {"chi2": ssr[name] / unit, "free": _FREE[name],
+                   "bic": ssr[name] / unit + _FREE[name] * math.log(n_eff), "converged": _converged(fit),
                    "estimates": fit["estimates"], "ci95": fit["ci95"],
                    "initial_state": {"estimates": fit["initial_state"]["estimates"]}}
             for name, fit in fits.items()}
@@ -500,41 +670,31 @@ def _restoring_moment(t, M, alpha, fit, alpha_0, amplitude):
             "slope_outside": slope(outside, [np.sign(a)]), "samples_inside": int(np.count_nonzero(inside))}
 
 
-def forcing_frequency(t, M):
-    """The angular frequency (rad/s) of a single-sine input, None for any other.
-
-    The strongest line of the spectrum, refined to where the Hann-windowed
-    Fourier sum peaks between its neighbouring bins (the stroboscopic map
-    needs the period to much better than a bin).
-    """
-    share, line = dominant_frequency_share(t, M)
-    if share < SINGLE_SINE_SHARE or line <= 0.0:
-        return None
-    m = (M - M.mean()) * np.hanning(M.size)
-    spacing = 2.0 * math.pi / (t[-1] - t[0])
-    found = optimize.minimize_scalar(lambda omega: -abs(np.sum(m * np.exp(-1j * omega * t))),
-                                     bounds=(max(line - spacing, 0.5 * line), line + spacing), method="bounded",
-                                     options={"xatol": 1e-9 * line})
-    return float(found.x)
-
-
-def _periodic_features(t, M, alpha, sigma, decay_rate):
+def _periodic_features(t, M, alpha, noise, decay_rate):
     """Poincaré map reading and THD of the steady response, for a single-sine input.
 
-    The steady part starts five decay times (``decay_rate`` = mu/(2 J) of
-    the best model, 1/s) after the record's start, at most at its middle; a
-    map of fewer than MIN_MAP_POINTS points is no reading.
+    The input is a single sine when its periodic fit
+    (:func:`phaseplane.analysis.forcing.forcing_frequency`) holds
+    SINGLE_SINE_SHARE of its variance in the first harmonic. The steady
+    part starts five decay times (``decay_rate`` = mu/(2 J) of the best
+    model, 1/s) after the record's start, at most at its middle; a map of
+    fewer than MIN_MAP_POINTS points is no reading.
     """
-    omega = forcing_frequency(t, M)
-    if omega is None:
-        return {"poincare": None, "thd": None}
+    none = {"poincare": None, "thd": None}
+    try:
+        forcing = forcing_frequency(t, M)
+    except ValueError:  # not a periodic input
+        return none
+    if 0.5 * forcing.amplitude ** 2 < SINGLE_SINE_SHARE * float(np.var(M)):
+        return none
+    omega = forcing.omega
     steady = t[0] + min(5.0 / decay_rate if decay_rate > 0.0 else math.inf, 0.5 * (t[-1] - t[0]))
     try:
         points = poincare_map(t, M, alpha, omega, t_transient=steady)[0]
         response = harmonics(t, alpha, omega, n=5, t_transient=steady)
     except ValueError:  # not one whole forcing period in the steady part
-        return {"poincare": None, "thd": None}
-    reading = classify_map(points, noise_sigma=(0.0, sigma)) if len(points) >= MIN_MAP_POINTS else None
+        return none
+    reading = classify_map(points, noise_sigma=(0.0, noise.sigma)) if len(points) >= MIN_MAP_POINTS else None
     return {"poincare": {"omega": omega, "steady_from": float(steady), "points": len(points),
                          "classification": None if reading is None else reading["classification"],
                          "period": None if reading is None else reading["period"]},
