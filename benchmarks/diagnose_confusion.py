@@ -1,112 +1,159 @@
-"""Confusion table and cost of ``phaseplane diagnose`` on a set of noisy synthetic records.
+"""Confusion table, calibration and cost of ``diagnose`` on measured records made outside the project.
 
-The test set: five parameter sets (Table 1 and four others: stiffer, softer,
-light and heavy friction), each as the paper's four variants (1 linear, 2
-freeplay only, 3 dry friction only, 4 both), each forced from rest by one
-sine at two frequencies drawn between 0.3 and 0.8 omega_0 (seeded): 40
-records of 10 s at Ts = 1 ms, simulated by the FMU through fmpy (in a fresh
-process) with the record's moment held over each step, alpha plus white
-noise of the paper's power np = 5e-10 rad^2/Hz at that sample time
-(sigma = sqrt(np/Ts)). Prints one line per record (truth, calls, seconds)
-and, for each effect, the table of truth (present / absent) against the call
-(present / absent / undecided); a wrong call (present for absent or absent
-for present) is counted apart. Then the median seconds per record.
+The records are tests/measured_records.py's :func:`measured_set`: the
+pendulum of SPEC.md eq. (14) driven from rest by a continuous moment (one
+sine, or two at an incommensurate ratio), integrated by scipy with its own
+event location, sampled at 0.5-5 ms (omega_0*h up to 0.1), over parameter
+sets unlike Table 1 in the paper's four variants, read through sensors:
+white and AR(1) noise on the angle, 12-bit encoders, 1-5 % noise on the
+moment column, gaps, outliers, all of them at once. Each record is
+diagnosed as a user would (``phaseplane.diagnose(t, M, alpha)``).
 
-Run: ``.venv/bin/python benchmarks/diagnose_confusion.py [--seed 0] [--workers 1] [--only SET]``
+The truth of each effect is the record's: present or absent, and its size
+over the record's resolution (a tenth of the angle's amplitude for
+alpha_0, 5 % of the moment's for M_TK0). A call is right when it says
+present for a present effect, or absent for an effect that is absent or
+below the resolution (what "absent" claims: nothing the record resolves;
+those are counted apart); wrong when it says present for an absent effect,
+or absent for one above the resolution; an internal error counts wrong for
+both effects. Undecided is never wrong, and counted with its reason.
+
+Prints one line per record, then per effect the table of truth (rows:
+present above and below the resolution, absent) against the call (present,
+absent, undecided), the wrong calls, the undecided by reason; the
+calibration (the calls at confidence >= 0.99 and their share right, and
+coarser bins); and the median seconds per record against one FMU
+simulation of the same record (its moment as the FMU's input, through
+fmpy, in this process), timed side by side in the same run, and their
+ratio (the issue's target: <= 10).
+
+    python benchmarks/diagnose_confusion.py [--seed 0] [--systems 8] [--max-samples 12000] [--only 3 17]
+
+The machine may be shared: the ratio is the number to read, not the seconds.
 """
 
 import argparse
-import math
 import statistics
+import sys
 import time
+from collections import Counter
+from pathlib import Path
 
-import numpy as np
 
-from phaseplane.fmi.default_fmu import default_fmu
-from phaseplane.fmi.fresh_process import run_isolated
-from phaseplane.identification.diagnose import diagnose
-from phaseplane.noise import sigma_from_power
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-PARAMETER_SETS = {
-    "table1": {"J": 0.5, "mu": 0.5, "k": 100.0, "alpha_0": 0.01, "M_TK0": 0.2, "M_TS0": 0.25, "M_w0": 1.0},
-    "stiff": {"J": 0.3, "mu": 0.4, "k": 200.0, "alpha_0": 0.005, "M_TK0": 0.15, "M_TS0": 0.2, "M_w0": 1.5},
-    "soft": {"J": 0.8, "mu": 0.8, "k": 60.0, "alpha_0": 0.015, "M_TK0": 0.1, "M_TS0": 0.12, "M_w0": 0.6},
-    "light_friction": {"J": 0.5, "mu": 0.3, "k": 100.0, "alpha_0": 0.004, "M_TK0": 0.05, "M_TS0": 0.06,
-                       "M_w0": 1.0},
-    "heavy_friction": {"J": 0.4, "mu": 0.6, "k": 120.0, "alpha_0": 0.008, "M_TK0": 0.4, "M_TS0": 0.5, "M_w0": 1.2},
-}
-# The paper's variants: the effects each switches off.
-VARIANTS = {1: ("alpha_0", "M_TK0", "M_TS0"), 2: ("M_TK0", "M_TS0"), 3: ("alpha_0",), 4: ()}
-STEP, DURATION, POWER, FREQUENCIES = 1e-3, 10.0, 5e-10, 2
+from measured_records import measured_set  # noqa: E402
+
+import phaseplane  # noqa: E402
+
+EFFECTS = ("freeplay", "dry_friction")
 CALLS = {True: "present", False: "absent", None: "undecided"}
+# The undecided calls' reasons, by a phrase of each.
+REASONS = {"below the record's resolution": "effect below the resolution", "did not converge": "fits not converged",
+           "misfit": "misfit of the best model", "bounds": "interval wider than the resolution",
+           "weak evidence": "weak evidence", "one side of 0": "angle on one side of 0",
+           "inside the fitted freeplay": "inside the freeplay", "no influence": "no influence",
+           "hardly responds": "no response", "does not move": "no response"}
+CONFIDENT = 0.99
+BINS = (0.0, 0.9, 0.99, 1.0)
 
 
-def test_set(seed=0, only=None):
-    """The records' definitions: (name, model parameters, forcing omega in rad/s, noise seed)."""
-    rng = np.random.default_rng(seed)
-    records = []
-    for set_name, values in PARAMETER_SETS.items():
-        omega_0 = math.sqrt(values["k"] / values["J"])
-        ratios = rng.uniform(0.3, 0.8, FREQUENCIES)
-        if only and set_name != only:
-            continue
-        for variant, off in VARIANTS.items():
-            for j, ratio in enumerate(ratios):
-                params = {name: (0.0 if name in off else value) for name, value in values.items()}
-                records.append((f"{set_name} v{variant} r{ratio:.2f}", params, ratio * omega_0,
-                                1000 * variant + j))
-    return records
+def fmu_seconds(record):
+    """Seconds of one FMU simulation of the record: its system from rest, its sampled moment as the input."""
+    h = record.sample_time
+    steps = record.clean_time.size - 1
+    clock = time.perf_counter()
+    phaseplane.simulate(t_stop=steps * h, step=h, M_ext=record.clean_M[:steps], outputs=("alpha",), M_w0=0.0,
+                        **record.params)
+    return time.perf_counter() - clock
 
 
-def simulate(records):
-    """Noise-free (t, M, alpha) of each record, from the FMU in a fresh process."""
-    t = STEP * np.arange(round(DURATION / STEP) + 1)
-    runs, inputs = [], []
-    for _, params, omega, _ in records:
-        M = params["M_w0"] * np.sin(omega * t)
-        model = {name: value for name, value in params.items() if name != "M_w0"}
-        runs.append({"parameters": {**model, "M_w0": 0.0}, "t_stop": t[-1], "step_size": STEP,
-                     "M_ext": (t[:-1], M[:-1]), "outputs": ("alpha",)})
-        inputs.append(M)
-    return t, inputs, [result["alpha"] for result in run_isolated(default_fmu(), runs)]
+def outcome(truth, call):
+    """"right", "wrong" or "undecided" of a call on an effect of truth ``truth`` (measured_records.Effect)."""
+    if call == "undecided":
+        return "undecided"
+    if call == "present":
+        return "right" if truth.present else "wrong"
+    return "wrong" if truth.present and truth.size >= 1.0 else "right"
+
+
+def row(truth):
+    if not truth.present:
+        return "absent"
+    return "present" if truth.size >= 1.0 else "present < resolution"
+
+
+def reason_of(text):
+    return next((label for phrase, label in REASONS.items() if phrase in text), text[:40])
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0, help="seed of the forcing frequencies")
-    parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--only", choices=list(PARAMETER_SETS), help="one parameter set")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the set (default 0)")
+    parser.add_argument("--systems", type=int, default=8, help="parameter sets, each in the four variants (default 8)")
+    parser.add_argument("--max-samples", type=int, default=12000, help="samples per record at most (default 12000)")
+    parser.add_argument("--only", type=int, nargs="+", help="the records of these indices only")
+    parser.add_argument("--workers", type=int, default=1, help="processes of diagnose (default 1)")
     args = parser.parse_args()
-    records = test_set(args.seed, args.only)
-    t, inputs, clean = simulate(records)
-    sigma = sigma_from_power(POWER, STEP)
-    print(f"{len(records)} records of {DURATION} s at Ts = {STEP} s, noise sigma = {sigma:.3g} rad")
-    tables = {effect: {truth: dict.fromkeys(CALLS.values(), 0) for truth in ("present", "absent")}
-              for effect in ("freeplay", "dry_friction")}
-    seconds = []
-    for (name, params, _, noise_seed), M, alpha in zip(records, inputs, clean):
-        noisy = alpha + np.random.default_rng(noise_seed).normal(0.0, sigma, alpha.size)
+    records = measured_set(args.seed, args.systems, max_samples=args.max_samples)
+    chosen = [(i, r) for i, r in enumerate(records) if not args.only or i in args.only]
+    tables = {effect: {name: Counter() for name in ("present", "present < resolution", "absent")} for effect in EFFECTS}
+    undecided, wrong, scored, seconds, fmu = {e: Counter() for e in EFFECTS}, [], [], [], []
+    fmu_seconds(chosen[0][1])  # the FMU built and loaded once, before anything is timed
+    for i, record in chosen:
+        fmu.append(fmu_seconds(record))
         clock = time.perf_counter()
-        report = diagnose(t, M, noisy, workers=args.workers)
+        try:
+            report = phaseplane.diagnose(record.time, record.M, record.alpha, workers=args.workers)
+        except ValueError as e:
+            report = {"error": f"refused: {e}"}
+        except Exception as e:  # an internal error: wrong for both effects
+            report = {"error": f"{type(e).__name__}: {e}"}
         seconds.append(time.perf_counter() - clock)
-        truth = {"freeplay": params["alpha_0"] > 0.0, "dry_friction": params["M_TK0"] > 0.0}
         marks = []
-        for effect, table in tables.items():
-            call = CALLS[report[effect]]
-            table["present" if truth[effect] else "absent"][call] += 1
-            wrong = call != "undecided" and (call == "present") != truth[effect]
-            marks.append(f"{effect} {call}{' WRONG' if wrong else ''}")
-        print(f"{name:28s} {', '.join(marks):55s} {seconds[-1]:5.1f} s  max|alpha| {np.max(np.abs(alpha)):.3g}")
-        for warning in report["warnings"]:
-            print(f"    warning: {warning}")
-    for effect, table in tables.items():
-        print(f"\n{effect}: truth \\ call   present  absent  undecided")
-        for truth, row in table.items():
-            print(f"  {truth:16s} {row['present']:9d} {row['absent']:7d} {row['undecided']:10d}")
-        wrong = table["present"]["absent"] + table["absent"]["present"]
-        print(f"  wrong calls: {wrong}")
-    print(f"\nmedian {statistics.median(seconds):.1f} s per record (min {min(seconds):.1f}, max {max(seconds):.1f})")
+        for effect in EFFECTS:
+            truth = record.truth[effect]
+            if "error" in report:
+                call, confidence, reason, result = "error", None, report["error"], "wrong"
+            else:
+                found = report["evidence"][effect]
+                call, confidence, reason = found["call"], report["confidence"][effect], found["reason"]
+                result = outcome(truth, call)
+            tables[effect][row(truth)][call if call != "error" else "undecided"] += 1
+            if result == "undecided":
+                undecided[effect][reason_of(reason)] += 1
+            else:
+                scored.append((confidence or 0.0, result == "right"))
+            if result == "wrong":
+                wrong.append(f"{record.name} {effect}: {call} (confidence {confidence}) for truth "
+                             f"{row(truth)} (size {truth.size:.2f}): {reason}")
+            sure = "" if confidence is None else f" {confidence:.3f}"
+            marks.append(f"{effect} {'+' if truth.present else '-'}{truth.size:.2f} {call}{sure}"
+                         f"{' WRONG' if result == 'wrong' else ''}")
+        print(f"{i:3d} {record.name:24s} {record.time.size:6d} {', '.join(marks):70s} {seconds[-1]:6.1f} s "
+              f"(FMU {fmu[-1]:.2f} s)", flush=True)
+    for effect in EFFECTS:
+        print(f"\n{effect}: truth \\ call        present  absent  undecided")
+        for name, counts in tables[effect].items():
+            print(f"  {name:22s} {counts['present']:8d} {counts['absent']:7d} {counts['undecided']:10d}")
+        print(f"  undecided: {', '.join(f'{n} {why}' for why, n in undecided[effect].most_common()) or 'none'}")
+    print(f"\nwrong calls: {len(wrong)}")
+    for line in wrong:
+        print(f"  {line}")
+    confident = [right for confidence, right in scored if confidence >= CONFIDENT]
+    share = f"{100 * sum(confident) / len(confident):.1f} % right" if confident else "none"
+    print(f"\ncalibration: {len(confident)} calls at confidence >= {CONFIDENT}: {share}")
+    for low, high in zip(BINS, BINS[1:]):
+        inside = [right for confidence, right in scored if low <= confidence < high or (high == 1.0 and confidence == 1.0)]
+        if inside:
+            print(f"  confidence in [{low}, {high}]: {len(inside)} calls, {100 * sum(inside) / len(inside):.1f} % right")
+    ratios = [s / f for s, f in zip(seconds, fmu)]
+    print(f"\nmedian {statistics.median(seconds):.2f} s per record (min {min(seconds):.2f}, max {max(seconds):.2f}); "
+          f"one FMU simulation of the record: median {statistics.median(fmu):.3f} s; ratio of the medians "
+          f"{statistics.median(seconds) / statistics.median(fmu):.1f}, median ratio {statistics.median(ratios):.1f} "
+          f"(target <= 10; timed side by side on this machine, which may be loaded)")
+    return 1 if wrong else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -23,8 +23,8 @@ the record cannot show:
 2. *Converged fits only.* A model that contains another fits the record at
    least as well (its optimum can be the other's): the sums of squares must
    be ordered so, within ORDER_TOLERANCE units of the likelihood ratio.
-   Where refitting (at most _CONSISTENCY_ROUNDS rounds, within TIME_BUDGET
-   s) leaves them out of order, or a fit that decides an effect has not
+   Where refitting (at most _CONSISTENCY_ROUNDS rounds, none started after
+   REFIT_SHARE of the time limit) leaves them out of order, or a fit that decides an effect has not
    converged, the effect is undecided: "fits did not converge".
 3. *Chaos.* Where the fitted motion is chaotic (a change of 1e-6 in J grows
    more than tenfold after the first two seconds) an output-error fit of
@@ -73,15 +73,16 @@ the record cannot show:
    freeplay, stays on one side of 0 or does not respond to the moment at
    all, fits that did not converge, a best model that misfits the record by
    more than the effect explains, or weak evidence.
-7. *Confidence* of a call: the probability that it is right, as the product
-   of two: that the record needs the model the call chose (the Schwarz (BIC)
-   approximation of its posterior probability against the model with the
-   effect toggled, 1/(1 + exp(-(LR - dof ln N_eff)/2)) for present, one
-   minus that for absent), and that the effect lies on the called side of
-   the floor (normal, from the widened 95 % interval: Phi((estimate -
-   floor)/se) for present, Phi((floor - estimate)/se) for absent).
-   benchmarks/diagnose_confusion.py checks it on measured records made
-   outside the project: of the calls at confidence >= 0.99, the share right.
+7. *Confidence* of a call: the probability that it is right. Present
+   claims that the record needs the effect and that it is above the floor:
+   the product of the Schwarz (BIC) approximation of the posterior
+   probability of the model with the effect against the one without,
+   1/(1 + exp(-(LR - dof ln N_eff)/2)), and of Phi((estimate - floor)/se),
+   se from the widened 95 % interval. Absent claims only that the effect is
+   below the floor (an effect too small to resolve is absent for this
+   record): Phi((floor - estimate)/se). benchmarks/diagnose_confusion.py
+   checks it on measured records made outside the project: of the calls at
+   confidence >= 0.99, the share right.
 8. *Features* the paper reads off its figures, as evidence: the flat tops
    where the wheel sticks (the fitted friction model's stick phases, where
    the record's angle follows it and not the model without friction), the
@@ -93,19 +94,22 @@ the record cannot show:
 """
 
 import math
+import os
+import signal
 import sys
 import time
 from types import SimpleNamespace
 
 import numpy as np
-from scipy import signal, special, stats
+from scipy import special, stats
+from scipy.signal import savgol_filter
 
 from ..analysis.artefacts import prepare_record
 from ..analysis.forcing import forcing_frequency
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
 from ..model.model import StepError
-from ..process_pool import ProcessPool
+from ..process_pool import ProcessPool, WorkerDied
 from .compiled import solver
 from .estimate import PROGRESS_DELAY, fitted_angle, identify
 
@@ -149,11 +153,12 @@ _TOLERANCE = 1e-6
 _CONSISTENCY_ROUNDS, _REFIT_GAIN = 3, 1.0
 # Nested sums of squares count as ordered within this many units of the LR (far below ABSENT_LR).
 ORDER_TOLERANCE = 1.0
-# Seconds after which no further round of refits starts (the fits then decide what they can).
-TIME_BUDGET = 40.0
+# Seconds the fits of one record may take (default of diagnose's time_limit: a user waits a minute at most),
+# and the share of it after which no refit starts (the fits then decide what they can).
+TIME_LIMIT, REFIT_SHARE = 50.0, 0.6
 
 
-def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
+def diagnose(t, M, alpha, seed=0, workers=1, progress=False, time_limit=TIME_LIMIT):
     """Whether freeplay and dry friction (stick-slip) are present in a record, with the evidence.
 
     Parameters
@@ -170,6 +175,10 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
         Processes that fit models side by side (each fit in one process).
     progress : bool
         Show a progress bar over the fits on stderr.
+    time_limit : float
+        Seconds the fits may take in all (no refit starts after
+        REFIT_SHARE of them); a model not fitted within it leaves both
+        effects undecided, "fits did not converge".
 
     Returns
     -------
@@ -203,16 +212,24 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False):
     t, M, alpha, noise, warnings = _prepare(t, M, alpha)
     motion = math.sqrt(max(float(np.var(alpha)) - noise.sigma ** 2, 0.0))
     if not motion > RESPONSE_SIGMAS * noise.sigma:
-        report = _unresponsive(t, alpha, noise, motion, warnings)
+        report = _undecided(t, alpha, noise, _unresponsive(alpha, noise, motion), warnings)
     else:
-        deadline = started + TIME_BUDGET
+        limits = (time.monotonic() + REFIT_SHARE * time_limit, time.monotonic() + time_limit)
         with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
-            fits = _fit_models(t, M, alpha, noise, seed, workers, bar, deadline)
-            growth, horizon = _sensitivity(t, M, fits[_best(fits, noise)])
-            if horizon < t[-1]:  # refit where the record is still predictable
-                kept = t <= horizon
-                fits = _fit_models(t[kept], M[kept], alpha[kept], noise, seed, workers, bar, deadline)
-        report = _calls(t, M, alpha, fits, growth, horizon, noise, warnings)
+            fits = _fit_models(t, M, alpha, noise, seed, workers, bar, limits)
+            if None not in fits.values():
+                growth, horizon = _sensitivity(t, M, fits[_best(fits, noise)])
+                if horizon < t[-1]:  # refit where the record is still predictable
+                    kept = t <= horizon
+                    fits = _fit_models(t[kept], M[kept], alpha[kept], noise, seed, workers, bar, limits)
+        unfinished = [name for name, fit in fits.items() if fit is None]
+        if unfinished:
+            models = f"{', '.join(unfinished[:-1])} and {unfinished[-1]}" if len(unfinished) > 1 else unfinished[0]
+            report = _undecided(t, alpha, noise, f"fits did not converge: the fit of the {models} model"
+                                                 f"{'s' if len(unfinished) > 1 else ''} did not finish within the "
+                                                 f"time limit ({time_limit:g} s)", warnings)
+        else:
+            report = _calls(t, M, alpha, fits, growth, horizon, noise, warnings)
     report["wall_s"] = time.perf_counter() - started
     return report
 
@@ -238,22 +255,27 @@ def _prepare(t, M, alpha):
     return t, M, alpha, record.noise["alpha"], warnings
 
 
-def _unresponsive(t, alpha, noise, motion, warnings):
-    """The report for an angle that does not respond to the moment: nothing is fitted, nothing decided."""
-    sigma = noise.sigma
+def _unresponsive(alpha, noise, motion):
+    """Why an angle that does not respond to the moment decides nothing."""
     still = np.ptp(alpha) == 0 or (noise.kind == "quantised" and np.ptp(alpha) <= noise.quantum)
-    reason = (f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over the whole record (stuck, or "
-              f"a shaft too stiff to show)" if still else
-              f"the angle hardly responds to the moment (its motion is {motion / max(sigma, 1e-300):.1f} noise "
-              f"deviations)")
-    warnings.append(f"{reason}: neither freeplay nor dry friction can be seen (a wheel held by static friction "
-                    f"and a stiff shaft look the same)")
+    if still:
+        return (f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over the whole record (stuck, or a "
+                f"shaft too stiff to show)")
+    return (f"the angle hardly responds to the moment (its motion is {motion / max(noise.sigma, 1e-300):.1f} noise "
+            f"deviations): neither freeplay nor dry friction can be seen (a wheel held by static friction and a "
+            f"stiff shaft look the same)")
+
+
+def _undecided(t, alpha, noise, reason, warnings):
+    """The report that decides nothing, for ``reason``, without fits (an angle that does not respond, fits
+    that did not finish)."""
+    warnings.append(reason)
     found = {"call": "undecided", "reason": reason}
     return {"freeplay": None, "dry_friction": None, "confidence": {"freeplay": None, "dry_friction": None},
             "evidence": {"freeplay": dict(found), "dry_friction": dict(found), "models": {}, "best_model": None,
                          "fitted_from": float(t[0]), "fitted_until": float(t[-1]), "fitted_samples": int(t.size),
-                         "noise": noise.as_dict(), "noise_sigma": float(sigma), "angle_amplitude": _amplitude(alpha),
-                         "poincare": None, "thd": None},
+                         "noise": noise.as_dict(), "noise_sigma": float(noise.sigma),
+                         "angle_amplitude": _amplitude(alpha), "poincare": None, "thd": None},
             "warnings": warnings}
 
 
@@ -297,52 +319,85 @@ def _best(fits, noise):
     return min(fits, key=lambda name: (ssr[name] / unit + _FREE[name] * math.log(n_eff), _FREE[name]))
 
 
-def _fit_models(t, M, alpha, noise, seed, workers, bar, deadline):
+def _fit_models(t, M, alpha, noise, seed, workers, bar, limits):
     """The four models fitted (in ``workers`` processes, one fit each), then refitted until consistent.
 
-    Each is refitted from another's optimum (the effects it lacks set to 0)
-    wherever that point fits better than its own fit by more than
-    _REFIT_GAIN units of the LR, and from its own optimum where its least
-    squares stopped before converging; rounds go on while a refit improves
-    something or the nested sums of squares are out of order, at most
-    _CONSISTENCY_ROUNDS of them, none started after ``deadline``
-    (time.perf_counter() s).
+    Each is refitted from the best of the other models' optima (the effects
+    it lacks set to 0) where that point fits better than its own fit by more
+    than _REFIT_GAIN units of the LR, else from its own optimum where its
+    least squares stopped before converging; rounds go on while a refit
+    improves something or the nested sums of squares are out of order, at
+    most _CONSISTENCY_ROUNDS of them. ``limits`` = (no round starts after,
+    no fit runs after), time.monotonic() s: a fit cut by the second is None
+    (a refit cut leaves the model its fit).
     """
     bar.set_description_str("diagnose: fitting the four models")
     solver()  # compiled (or loaded) here, before the workers are forked
     counter = SimpleNamespace(update=bar.update)  # a tqdm bar of no total has no truth value
-    with ProcessPool(workers if workers > 1 else 0, payload=(t, M, alpha, seed)) as pool:
-        fits = dict(zip(MODELS, pool.map(_fit, [(name, {}) for name in MODELS], progress=counter)))
+    # Always in worker processes, even one: a fit is stopped at the limit wherever it is (a simulation
+    # included), which only ending its process can do.
+    with ProcessPool(max(workers, 1), payload=(t, M, alpha, seed, limits[1])) as pool:
+        fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in MODELS], counter, limits[1])}
         for _ in range(_CONSISTENCY_ROUNDS):
+            if None in fits.values() or time.monotonic() > limits[0]:
+                break
             gain = _REFIT_GAIN * _units(fits, noise)[2]
-            tasks = [(name, {"start": _optimum(fits[name]), "global_iterations": 0})
-                     for name in MODELS if not _converged(fits[name])]
+            tasks = []
             for name, fixed in MODELS.items():
-                for other in MODELS:
-                    start = {**_optimum(fits[other]), **fixed}
-                    if other != name and _ssr_at(start, t, M, alpha) < _ssr(fits[name]) - gain:
-                        tasks.append((name, {"start": start, "global_iterations": 0}))
-            if not tasks or time.perf_counter() > deadline:
+                # the best of the other optima as this model's start, if it promises the gain; else its own
+                starts = [{**_optimum(fits[other]), **fixed} for other in MODELS if other != name]
+                cost, start = min(((_ssr_at(s, t, M, alpha), i, s) for i, s in enumerate(starts)))[::2]
+                if cost < _ssr(fits[name]) - gain:
+                    tasks.append((name, {"start": start, "global_iterations": 0}))
+                elif not _converged(fits[name]):
+                    tasks.append((name, {"start": _optimum(fits[name]), "global_iterations": 0}))
+            if not tasks:
                 break
             bar.set_description_str("diagnose: refitting from the other models' optima")
             improved = False
-            for (name, _), refit in zip(tasks, pool.map(_fit, tasks, progress=counter)):
-                if _ssr(refit) < _ssr(fits[name]) - gain or (not _converged(fits[name]) and _converged(refit)
-                                                             and _ssr(refit) <= _ssr(fits[name]) + gain):
+            for name, refit in _run(pool, tasks, counter, limits[1]).items():
+                if _ssr(refit) < _ssr(fits[name]) - gain or (
+                        not _converged(fits[name]) and _converged(refit) and _ssr(refit) <= _ssr(fits[name]) + gain):
                     fits[name], improved = refit, True
             if not improved and not _disorder(fits, noise):
                 break
     return fits
 
 
+def _run(pool, tasks, counter, limit):
+    """{model name: fit} of the ``tasks`` (one per model) that finished before ``limit`` (time.monotonic() s)."""
+    done = {}
+    try:
+        for (name, _), fit in pool.as_completed(_fit_in_worker, tasks, progress=counter):
+            done[name] = fit
+    except WorkerDied:  # ended by its alarm (_fit_in_worker); the pool's other workers with it
+        if time.monotonic() < limit:
+            raise
+    return done
+
+
+def _fit_in_worker(record, task):
+    """:func:`_fit` in a worker process, which the kernel ends (SIGALRM, default action) at the time limit."""
+    remaining = record[4] - time.monotonic()
+    if remaining <= 0.0:
+        os.kill(os.getpid(), signal.SIGALRM)
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.setitimer(signal.ITIMER_REAL, max(remaining, 1e-3))
+    try:
+        return _fit(record, task)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+
+
 def _fit(record, task):
-    """One model fitted to ``record = (t, M, alpha, seed)``: ``task = (model name, options of identify)``.
+    """One model fitted to ``record = (t, M, alpha, seed, time limit)``: ``task = (model name, options of
+    identify)``.
 
     The one call of the fits (:func:`.estimate.identify`): what diagnose needs of it is a report with
     ``estimates``, ``ci95``, ``initial_state``, ``residual`` {``rms``, ``samples``} and its convergence
     (:func:`_converged`).
     """
-    t, M, alpha, seed = record
+    t, M, alpha, seed, _ = record
     name, options = task
     return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
 
@@ -586,7 +641,7 @@ def _confidence(effect, found, n_eff):
     margin = (estimate - found["resolution"]) / error
     if found["call"] == "present":
         return needed * float(stats.norm.cdf(margin))
-    return (1.0 - needed) * float(stats.norm.cdf(-margin))
+    return float(stats.norm.cdf(-margin))
 
 
 def _models(fits, ssr, unit, n_eff):
@@ -655,7 +710,7 @@ def _restoring_moment(t, M, alpha, fit, alpha_0, amplitude):
     dt = float(np.median(np.diff(t)))
     period = 2.0 * math.pi * math.sqrt(e["J"] / e["k"]) if e["k"] > 0.0 else t[-1] - t[0]
     window = min(max(7, 2 * round(0.05 * period / dt) + 1), alpha.size - (1 - alpha.size % 2))
-    a, v, acc = (signal.savgol_filter(alpha, window, min(3, window - 1), deriv=d, delta=dt) for d in range(3))
+    a, v, acc = (savgol_filter(alpha, window, min(3, window - 1), deriv=d, delta=dt) for d in range(3))
     spring = M - e["J"] * acc - e["mu"] * v - e["M_TK0"] * np.sign(v)
     moving = np.abs(v) > 0.2 * np.percentile(np.abs(v), 90)
     band = alpha_0 if alpha_0 > FREEPLAY_RESOLUTION * amplitude else amplitude / 3.0
