@@ -93,7 +93,8 @@ def main():
     parser.add_argument("--systems", type=int, default=8, help="parameter sets, each in the four variants (default 8)")
     parser.add_argument("--max-samples", type=int, default=12000, help="samples per record at most (default 12000)")
     parser.add_argument("--only", type=int, nargs="+", help="the records of these indices only")
-    parser.add_argument("--workers", type=int, default=1, help="processes of diagnose (default 1)")
+    parser.add_argument("--workers", type=int, help="processes of diagnose (default: diagnose's, one per model "
+                                                     "up to the CPU count)")
     args = parser.parse_args()
     records = measured_set(args.seed, args.systems, max_samples=args.max_samples)
     chosen = [(i, r) for i, r in enumerate(records) if not args.only or i in args.only]

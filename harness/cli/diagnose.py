@@ -13,15 +13,22 @@ def register(subparsers):
                     "angle and compare them by likelihood ratio; print whether freeplay and dry friction are "
                     "present, absent or undecided, with the evidence (estimates, likelihood ratios, the "
                     "Lissajous and Poincare features) and a confidence.")
-    add_record_options(parser, "processes that fit the models side by side (default 1)")
-    parser.set_defaults(func=_diagnose)
+    add_record_options(parser, "processes that fit the models side by side (default: one per model, at most "
+                               "the CPU count)")
+    parser.add_argument("--time-limit", type=float, metavar="S",
+                        help="seconds the fits may take; a model not fitted by then leaves the calls undecided "
+                             "(default: about a minute, phaseplane.identification.diagnose.TIME_LIMIT)")
+    parser.set_defaults(func=_diagnose, workers=None)
 
 
 def _diagnose(args):
     from ..identification.diagnose import diagnose
 
     t, M, alpha = read_columns(args)
-    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress)
+    limit = {} if args.time_limit is None else {"time_limit": args.time_limit}
+    if limit and not args.time_limit > 0:
+        raise ValueError(f"--time-limit must be a positive number of seconds, got {args.time_limit:g}")
+    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress, **limit)
     print(json.dumps(report, indent=2) if args.json else _text(report), flush=True)
     if args.plot and report["evidence"]["models"]:
         from ..plotting.identify import diagnosis_plot

@@ -104,6 +104,7 @@ import numpy as np
 from scipy import special, stats
 from scipy.signal import savgol_filter
 
+from .. import _validate
 from ..analysis.artefacts import prepare_record
 from ..analysis.forcing import forcing_frequency
 from ..analysis.harmonics import harmonics, thd
@@ -158,7 +159,7 @@ ORDER_TOLERANCE = 1.0
 TIME_LIMIT, REFIT_SHARE = 50.0, 0.6
 
 
-def diagnose(t, M, alpha, seed=0, workers=1, progress=False, time_limit=TIME_LIMIT):
+def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=TIME_LIMIT):
     """Whether freeplay and dry friction (stick-slip) are present in a record, with the evidence.
 
     Parameters
@@ -171,8 +172,9 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False, time_limit=TIME_LIM
         Measured angle, rad (measurement noise allowed: white, coloured, quantised).
     seed : int
         Seed of the fits' global stage.
-    workers : int
-        Processes that fit models side by side (each fit in one process).
+    workers : int, optional
+        Processes that fit models side by side (each fit in one process);
+        default: one per model, at most the CPU count.
     progress : bool
         Show a progress bar over the fits on stderr.
     time_limit : float
@@ -209,6 +211,7 @@ def diagnose(t, M, alpha, seed=0, workers=1, progress=False, time_limit=TIME_LIM
     from tqdm import tqdm
 
     started = time.perf_counter()
+    workers = min(len(MODELS), os.cpu_count() or 1) if workers is None else _validate.count(workers, "workers")
     t, M, alpha, noise, warnings = _prepare(t, M, alpha)
     motion = math.sqrt(max(float(np.var(alpha)) - noise.sigma ** 2, 0.0))
     if not motion > RESPONSE_SIGMAS * noise.sigma:
@@ -336,7 +339,7 @@ def _fit_models(t, M, alpha, noise, seed, workers, bar, limits):
     counter = SimpleNamespace(update=bar.update)  # a tqdm bar of no total has no truth value
     # Always in worker processes, even one: a fit is stopped at the limit wherever it is (a simulation
     # included), which only ending its process can do.
-    with ProcessPool(max(workers, 1), payload=(t, M, alpha, seed, limits[1])) as pool:
+    with ProcessPool(workers, payload=(t, M, alpha, seed, limits[1])) as pool:
         fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in MODELS], counter, limits[1])}
         for _ in range(_CONSISTENCY_ROUNDS):
             if None in fits.values() or time.monotonic() > limits[0]:
