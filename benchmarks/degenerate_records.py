@@ -14,7 +14,10 @@ response to a sine, sampled at 5 ms, white noise of 1 % of its amplitude),
 then damaged: the issue's list (one outlier 1e308, 3 rows, alpha
 identically 0, times near 1e300, a step of 1e-300 s, zero input with a
 moving angle, a stuck wheel, NaN rows, duplicated and decreasing stamps, a
-mostly-outlier record, a huge gap) and more.
+mostly-outlier record, a huge gap) and more (noise in both columns, a gap
+near the start, an angle in degrees). ``identify`` and ``diagnose`` run
+with ``--no-progress``; their rows show the calls (diagnose) or the
+residual (identify).
 """
 
 import argparse
@@ -134,6 +137,11 @@ RECORDS = {
         r, alpha=(2 * math.pi / 4096) * (np.random.default_rng(3).uniform(size=r["time"].size) < 0.3))),
     "2 s missing mid-record": damaged(_rows(lambda t: (t < 20.0) | (t > 22.0))),
     "a clock at 1.7e9 s (Unix time)": damaged(lambda r: dict(r, time=1.7e9 + r["time"])),
+    "moment and angle both pure noise": damaged(lambda r: dict(
+        r, M_w=np.random.default_rng(4).normal(size=r["time"].size),
+        alpha=np.random.default_rng(5).normal(0, 1e-3, r["time"].size))),
+    "3 s missing after the first 0.5 s": damaged(_rows(lambda t: (t < 0.5) | (t > 3.5))),
+    "an angle in degrees, not rad": damaged(lambda r: dict(r, alpha=np.degrees(r["alpha"]))),
 }
 # Records whose file, not values, is damaged: name -> edit of its lines.
 TEXTS = {
@@ -168,8 +176,10 @@ def summary(command, stdout):
     lines = stdout.strip().splitlines()
     if command == "analyze":
         return next((line.split(None, 2)[-1] for line in lines if line.startswith("Poincaré map")), "?")
-    if command == "diagnose":
-        return "; ".join(line.split(": (")[0].split(" (confidence")[0] for line in lines[:4:2])
+    if command == "diagnose":  # each effect's call and the start of its reason
+        effects = ("freeplay:", "dry friction:")
+        calls = [line.split(" (confidence")[0][:60] for line in lines if line.startswith(effects)]
+        return "; ".join(calls) or "?"
     return next((line for line in lines if line.startswith("residual rms")), lines[-1] if lines else "?")
 
 

@@ -145,9 +145,10 @@ def main():
     share = f"{100 * sum(confident) / len(confident):.1f} % right" if confident else "none"
     print(f"\ncalibration: {len(confident)} calls at confidence >= {CONFIDENT}: {share}")
     for low, high in zip(BINS, BINS[1:]):
-        inside = [right for confidence, right in scored if low <= confidence < high or (high == 1.0 and confidence == 1.0)]
+        inside = [right for confidence, right in scored if low <= confidence < high or confidence == high == 1.0]
         if inside:
-            print(f"  confidence in [{low}, {high}]: {len(inside)} calls, {100 * sum(inside) / len(inside):.1f} % right")
+            print(f"  confidence in [{low}, {high}{']' if high == 1.0 else ')'}: {len(inside)} calls, "
+                  f"{100 * sum(inside) / len(inside):.1f} % right")
     ratios = [s / f for s, f in zip(seconds, fmu)]
     print(f"\nmedian {statistics.median(seconds):.2f} s per record (min {min(seconds):.2f}, max {max(seconds):.2f}); "
           f"one FMU simulation of the record: median {statistics.median(fmu):.3f} s; ratio of the medians "

@@ -26,8 +26,6 @@ def _diagnose(args):
 
     t, M, alpha = read_columns(args)
     limit = {} if args.time_limit is None else {"time_limit": args.time_limit}
-    if limit and not args.time_limit > 0:
-        raise ValueError(f"--time-limit must be a positive number of seconds, got {args.time_limit:g}")
     report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress, **limit)
     print(json.dumps(report, indent=2) if args.json else _text(report), flush=True)
     if args.plot and report["evidence"]["models"]:

@@ -156,7 +156,7 @@ _CONSISTENCY_ROUNDS, _REFIT_GAIN = 3, 1.0
 ORDER_TOLERANCE = 1.0
 # Seconds the fits of one record may take (default of diagnose's time_limit: a user waits a minute at most),
 # and the share of it after which no refit starts (the fits then decide what they can).
-TIME_LIMIT, REFIT_SHARE = 50.0, 0.6
+TIME_LIMIT, REFIT_SHARE = 40.0, 0.6
 
 
 def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=TIME_LIMIT):
@@ -212,6 +212,7 @@ def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=TIME_
 
     started = time.perf_counter()
     workers = min(len(MODELS), os.cpu_count() or 1) if workers is None else _validate.count(workers, "workers")
+    time_limit = _validate.positive(time_limit, "time_limit")
     t, M, alpha, noise, warnings = _prepare(t, M, alpha)
     motion = math.sqrt(max(float(np.var(alpha)) - noise.sigma ** 2, 0.0))
     if not motion > RESPONSE_SIGMAS * noise.sigma:
