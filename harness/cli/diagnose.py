@@ -85,6 +85,9 @@ def _feature(effect, found):
     stick = found["stick_phases"]
     if not stick["phases"]:
         return "flat tops: the fitted model never sticks for long"
-    return (f"flat tops: the fitted model sticks {100 * stick['stuck_fraction']:.1f} % of the time (longest "
-            f"{stick['longest_s']:.3g} s); there the record is {stick['record_from_fit_sigmas']:.2f} noise "
-            f"deviations from it, {stick['record_from_model_without_sigmas']:.2f} from the model without friction")
+    sticks = (f"flat tops: the fitted model sticks {100 * stick['stuck_fraction']:.1f} % of the time (longest "
+              f"{stick['longest_s']:.3g} s)")
+    if stick["record_from_fit_sigmas"] is None:
+        return sticks
+    return (f"{sticks}; there the record is {stick['record_from_fit_sigmas']:.2f} noise deviations from it, "
+            f"{stick['record_from_model_without_sigmas']:.2f} from the model without friction")

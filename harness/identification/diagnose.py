@@ -215,7 +215,7 @@ def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=TIME_
     time_limit = _validate.positive(time_limit, "time_limit")
     t, M, alpha, noise, warnings = _prepare(t, M, alpha)
     motion = math.sqrt(max(float(np.var(alpha)) - noise.sigma ** 2, 0.0))
-    if not motion > RESPONSE_SIGMAS * noise.sigma:
+    if _still(alpha, noise) or not motion > RESPONSE_SIGMAS * noise.sigma:
         report = _undecided(t, alpha, noise, _unresponsive(alpha, noise, motion), warnings)
     else:
         limits = (time.monotonic() + REFIT_SHARE * time_limit, time.monotonic() + time_limit)
@@ -261,13 +261,17 @@ def _prepare(t, M, alpha):
 
 def _unresponsive(alpha, noise, motion):
     """Why an angle that does not respond to the moment decides nothing."""
-    still = np.ptp(alpha) == 0 or (noise.kind == "quantised" and np.ptp(alpha) <= noise.quantum)
-    if still:
+    if _still(alpha, noise):
         return (f"the wheel does not move: the angle stays at {alpha[0]:.6g} rad over the whole record (stuck, or a "
                 f"shaft too stiff to show)")
     return (f"the angle hardly responds to the moment (its motion is {motion / max(noise.sigma, 1e-300):.1f} noise "
             f"deviations): neither freeplay nor dry friction can be seen (a wheel held by static friction and a "
             f"stiff shaft look the same)")
+
+
+def _still(alpha, noise):
+    """Whether the angle stays put: constant (to rounding), or within one step of its encoder."""
+    return float(np.ptp(alpha)) <= max(noise.quantum, 1e-12 * float(np.max(np.abs(alpha))))
 
 
 def _undecided(t, alpha, noise, reason, warnings):
@@ -673,9 +677,10 @@ def _stick_phases(t, alpha, fitted, without, sigma):
     found = {"stuck_fraction": float(still.size / max(alpha.size - 1, 1)), "phases": len(phases),
              "longest_s": None, "record_from_fit_sigmas": None, "record_from_model_without_sigmas": None}
     if phases:
+        found["longest_s"] = float(max(t[p[-1] + 1] - t[p[0]] for p in phases))
+    if phases and sigma > 0.0:  # (an exact record has no noise to count in)
         stuck = np.concatenate(phases)
-        found.update(longest_s=float(max(t[p[-1] + 1] - t[p[0]] for p in phases)),
-                     record_from_fit_sigmas=_rms(alpha[stuck] - fitted[stuck]) / sigma,
+        found.update(record_from_fit_sigmas=_rms(alpha[stuck] - fitted[stuck]) / sigma,
                      record_from_model_without_sigmas=_rms(alpha[stuck] - without[stuck]) / sigma)
     return found
 
