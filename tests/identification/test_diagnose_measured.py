@@ -64,18 +64,17 @@ def test_calls_on_measured_records_are_right_or_undecided_with_a_reason(name, va
 
 
 def test_present_needs_the_effect_above_the_records_resolution():
-    """A freeplay of 2 % of the angle's amplitude, on a clean record: the statistics see it, the call does not
-    claim it (a fifth of the resolution), and says why."""
-    values = {"J": 0.3, "k": 60.0, "xi": 0.05, "alpha_0": 0.0008, "friction": 0.0}
-    params, _ = system((values, 0.5, 3e-3, 5.0), 2)
-    # a moment that swings the spring to 0.04 rad (the freeplay 2 % of it)
-    moment = mr.sine(60.0 * 0.04 * abs(complex(1.0 - 0.5 ** 2, 0.05)), 0.5 * math.sqrt(60.0 / 0.3))
-    record = mr.measure(mr.motion(params, moment, 3e-3, 5.0, t_start=0.3), [mr.white(0.002)], seed=3)
+    """A freeplay of 2 % of the angle's amplitude on a slow, finely sampled record (omega_0 h = 0.01, so that
+    no model error shows against the noise of 1 %): the statistics see it, the call does not claim it (a fifth
+    of the resolution), and says why."""
+    params = {"J": 1.0, "mu": 0.55, "k": 30.0, "alpha_0": 0.0008, "M_TK0": 0.0, "M_TS0": 0.0}
+    omega = 0.5 * math.sqrt(30.0)
+    moment = mr.sine(30.0 * 0.04 * abs(complex(1.0 - 0.25, 0.05)), omega)  # swings the spring to about 0.04 rad
+    record = mr.measure(mr.motion(params, moment, 2e-3, 8.0, t_start=0.3), [mr.white(0.01)], seed=3)
     assert record.truth["freeplay"].size < 0.5  # the premise: well below the resolution
     found = diagnose(record.time, record.M, record.alpha)["evidence"]["freeplay"]
-    assert found["call"] != "present", found
-    if found["likelihood_ratio"] > 25.0 and found["call"] == "undecided":
-        assert "below the record's resolution" in found["reason"], found
+    assert found["likelihood_ratio"] > 25.0, found  # the premise: the statistical test alone would call it
+    assert found["call"] == "undecided" and "below the record's resolution" in found["reason"], found
 
 
 COLUMNS = ["--time-column", "t", "--input-column", "M", "--output-column", "alpha", "--no-progress"]
