@@ -17,7 +17,7 @@ def register(subparsers):
                                "the CPU count)")
     parser.add_argument("--time-limit", type=float, metavar="S",
                         help="seconds the fits may take; a model not fitted by then leaves the calls undecided "
-                             "(default: about a minute, phaseplane.identification.diagnose.TIME_LIMIT)")
+                             "(default: phaseplane.identification.diagnose.TIME_LIMIT, under a minute)")
     parser.set_defaults(func=_diagnose, workers=None)
 
 
