@@ -386,11 +386,8 @@ def _run(pool, tasks, counter, limit):
 
 def _fit_in_worker(record, task):
     """:func:`_fit` in a worker process, which the kernel ends (SIGALRM, default action) at the time limit."""
-    remaining = record[4] - time.monotonic()
-    if remaining <= 0.0:
-        os.kill(os.getpid(), signal.SIGALRM)
     signal.signal(signal.SIGALRM, signal.SIG_DFL)
-    signal.setitimer(signal.ITIMER_REAL, max(remaining, 1e-3))
+    signal.setitimer(signal.ITIMER_REAL, max(record[4] - time.monotonic(), 1e-3))
     try:
         return _fit(record, task)
     finally:

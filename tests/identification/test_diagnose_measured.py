@@ -130,3 +130,15 @@ def test_an_outlier_of_1e308_and_nan_rows_are_left_out_and_named():
     assert any("alpha: 1 outlier left out" in w for w in report["warnings"]), report["warnings"]
     assert any("M_w: 2 values not finite left out" in w for w in report["warnings"]), report["warnings"]
     assert report["freeplay"] is not True and report["dry_friction"] is not True, report["evidence"]
+
+
+def test_fits_stopped_at_the_time_limit_decide_nothing_and_say_so():
+    """A limit far below what the fits need: both undecided, "fits did not converge", soon after the limit."""
+    params, moment = system(SYSTEMS["heavy soft"], 4)
+    record = mr.measure(mr.motion(params, moment, 4e-3, 5.0, t_start=0.3), [mr.white(0.01)], seed=5)
+    report = diagnose(record.time, record.M, record.alpha, workers=1, time_limit=0.3)
+    assert report["freeplay"] is None and report["dry_friction"] is None
+    for effect in ("freeplay", "dry_friction"):
+        reason = report["evidence"][effect]["reason"]
+        assert reason.startswith("fits did not converge") and "time limit (0.3 s)" in reason, reason
+    assert report["wall_s"] < 10.0
