@@ -312,7 +312,9 @@ def _units(fits, noise):
     """(samples N, independent samples N_eff, the sum of squares (rad^2) worth one unit of the LR).
 
     The unit is the residual variance of the model with both effects (the
-    least sum of squares over N - 8) times N/N_eff (module docstring, 4).
+    least sum of squares over N - 8) times N/N_eff (module docstring, 4):
+    the fits' residuals are output errors as measured, not whitened (were
+    they whitened, N_eff would be N here and in the intervals' widening).
     """
     n = next(iter(fits.values()))["residual"]["samples"]
     n_eff = noise.effective_size(n)
