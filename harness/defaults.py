@@ -50,3 +50,7 @@ MAX_ERROR = 1e-9
 RUN_STEPS_PER_PERIOD = 256
 RUN_PERIODS = 110
 RUN_SHOWN_PERIODS = 5
+
+# --- diagnose / phaseplane diagnose --------------------------------------------------------
+# Seconds the fits of one record may take: a user waits a minute at most, imports and reading included.
+DIAGNOSE_TIME_LIMIT = 40.0

@@ -2,6 +2,7 @@
 
 import json
 
+from ..defaults import DIAGNOSE_TIME_LIMIT
 from .identify import add_record_options, read_columns
 
 
@@ -15,9 +16,9 @@ def register(subparsers):
                     "Lissajous and Poincare features) and a confidence.")
     add_record_options(parser, "processes that fit the models side by side (default: one per model, at most "
                                "the CPU count)")
-    parser.add_argument("--time-limit", type=float, metavar="S",
-                        help="seconds the fits may take; a model not fitted by then leaves the calls undecided "
-                             "(default: phaseplane.identification.diagnose.TIME_LIMIT, under a minute)")
+    parser.add_argument("--time-limit", type=float, default=DIAGNOSE_TIME_LIMIT, metavar="S",
+                        help=f"seconds the fits may take; a model not fitted by then leaves the calls undecided "
+                             f"(default {DIAGNOSE_TIME_LIMIT:g})")
     parser.set_defaults(func=_diagnose, workers=None)
 
 
@@ -25,8 +26,8 @@ def _diagnose(args):
     from ..identification.diagnose import diagnose
 
     t, M, alpha = read_columns(args)
-    limit = {} if args.time_limit is None else {"time_limit": args.time_limit}
-    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress, **limit)
+    report = diagnose(t, M, alpha, seed=args.seed, workers=args.workers, progress=not args.no_progress,
+                      time_limit=args.time_limit)
     print(json.dumps(report, indent=2) if args.json else _text(report), flush=True)
     if args.plot and report["evidence"]["models"]:
         from ..plotting.identify import diagnosis_plot

@@ -106,6 +106,7 @@ from scipy.signal import savgol_filter
 
 from .. import _validate
 from ..analysis.artefacts import prepare_record
+from ..defaults import DIAGNOSE_TIME_LIMIT
 from ..analysis.forcing import forcing_frequency
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
@@ -154,12 +155,12 @@ _TOLERANCE = 1e-6
 _CONSISTENCY_ROUNDS, _REFIT_GAIN = 3, 1.0
 # Nested sums of squares count as ordered within this many units of the LR (far below ABSENT_LR).
 ORDER_TOLERANCE = 1.0
-# Seconds the fits of one record may take (default of diagnose's time_limit: a user waits a minute at most),
-# and the share of it after which no refit starts (the fits then decide what they can).
-TIME_LIMIT, REFIT_SHARE = 40.0, 0.6
+# The share of the time limit (defaults.DIAGNOSE_TIME_LIMIT) after which no refit starts (the fits then
+# decide what they can).
+REFIT_SHARE = 0.6
 
 
-def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=TIME_LIMIT):
+def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=DIAGNOSE_TIME_LIMIT):
     """Whether freeplay and dry friction (stick-slip) are present in a record, with the evidence.
 
     Parameters

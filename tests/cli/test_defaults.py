@@ -40,6 +40,7 @@ PAIRS = [
     (["sweep", "s.toml", "--out", "d"], pp.sweep, {"retry_failed": "retry_failed", "force": "force", "fmu": "fmu",
                                                    "workers": "workers", "scheduler": "scheduler"}),
     (["regress", "--reference", "r"], pp.regress, {"fmu": "fmu", "max_error": "max_error"}),
+    (["diagnose", "r.csv"], pp.diagnose, {"seed": "seed", "workers": "workers", "time_limit": "time_limit"}),
     (["shimmy", "--out", "d"], pp.shimmy, {"variants": "variants", "amplitudes": "amplitudes",
                                            "readings_speeds": "readings_speeds", "pendulum_fmu": "pendulum_fmu",
                                            "tyre_fmu": "tyre_fmu", "workers": "workers",
