@@ -106,10 +106,10 @@ from scipy.signal import savgol_filter
 
 from .. import _validate
 from ..analysis.artefacts import prepare_record
-from ..defaults import DIAGNOSE_TIME_LIMIT
 from ..analysis.forcing import forcing_frequency
 from ..analysis.harmonics import harmonics, thd
 from ..analysis.poincare import classify_map, poincare_map
+from ..defaults import DIAGNOSE_TIME_LIMIT
 from ..model.model import StepError
 from ..process_pool import ProcessPool, WorkerDied
 from .compiled import solver
