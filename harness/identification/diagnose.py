@@ -222,17 +222,16 @@ def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=DIAGN
         limits = (time.monotonic() + REFIT_SHARE * time_limit, time.monotonic() + time_limit)
         with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
             fits = _fit_models(t, M, alpha, noise, seed, workers, bar, limits)
-            if None not in fits.values():
+            if all(isinstance(fit, dict) for fit in fits.values()):
                 growth, horizon = _sensitivity(t, M, fits[_best(fits, noise)])
                 if horizon < t[-1]:  # refit where the record is still predictable
                     kept = t <= horizon
                     fits = _fit_models(t[kept], M[kept], alpha[kept], noise, seed, workers, bar, limits)
-        unfinished = [name for name, fit in fits.items() if fit is None]
-        if unfinished:
-            models = f"{', '.join(unfinished[:-1])} and {unfinished[-1]}" if len(unfinished) > 1 else unfinished[0]
-            report = _undecided(t, alpha, noise, f"fits did not converge: the fit of the {models} model"
-                                                 f"{'s' if len(unfinished) > 1 else ''} did not finish within the "
-                                                 f"time limit ({time_limit:g} s)", warnings)
+        failed = {name: fit or f"fit did not finish within the time limit ({time_limit:g} s)"
+                  for name, fit in fits.items() if not isinstance(fit, dict)}
+        if failed:
+            reasons = "; ".join(f"the {name} model's {why}" for name, why in failed.items())
+            report = _undecided(t, alpha, noise, f"fits did not converge: {reasons}", warnings)
         else:
             report = _calls(t, M, alpha, fits, growth, horizon, noise, warnings)
     report["wall_s"] = time.perf_counter() - started
@@ -339,8 +338,9 @@ def _fit_models(t, M, alpha, noise, seed, workers, bar, limits):
     least squares stopped before converging; rounds go on while a refit
     improves something or the nested sums of squares are out of order, at
     most _CONSISTENCY_ROUNDS of them. ``limits`` = (no round starts after,
-    no fit runs after), time.monotonic() s: a fit cut by the second is None
-    (a refit cut leaves the model its fit).
+    no fit runs after), time.monotonic() s: a fit cut by the second is None,
+    one that fails the str of :func:`_fit` (a refit cut or failed leaves the
+    model its fit).
     """
     bar.set_description_str("diagnose: fitting the four models")
     solver()  # compiled (or loaded) here, before the workers are forked
@@ -350,7 +350,7 @@ def _fit_models(t, M, alpha, noise, seed, workers, bar, limits):
     with ProcessPool(workers, payload=(t, M, alpha, seed, limits[1])) as pool:
         fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in MODELS], counter, limits[1])}
         for _ in range(_CONSISTENCY_ROUNDS):
-            if None in fits.values() or time.monotonic() > limits[0]:
+            if not all(isinstance(fit, dict) for fit in fits.values()) or time.monotonic() > limits[0]:
                 break
             gain = _REFIT_GAIN * _units(fits, noise)[2]
             tasks = []
@@ -367,7 +367,7 @@ def _fit_models(t, M, alpha, noise, seed, workers, bar, limits):
             bar.set_description_str("diagnose: refitting from the other models' optima")
             improved = False
             for name, refit in _run(pool, tasks, counter, limits[1]).items():
-                if _ssr(refit) < _ssr(fits[name]) - gain or (
+                if isinstance(refit, dict) and _ssr(refit) < _ssr(fits[name]) - gain or (
                         not _converged(fits[name]) and _converged(refit) and _ssr(refit) <= _ssr(fits[name]) + gain):
                     fits[name], improved = refit, True
             if not improved and not _disorder(fits, noise):
@@ -399,7 +399,7 @@ def _fit_in_worker(record, task):
 
 def _fit(record, task):
     """One model fitted to ``record = (t, M, alpha, seed, time limit)``: ``task = (model name, options of
-    identify)``.
+    identify)``; a str saying why where the fit fails.
 
     The one call of the fits (:func:`.estimate.identify`): what diagnose needs of it is a report with
     ``estimates``, ``ci95``, ``initial_state``, ``residual`` {``rms``, ``samples``} and its convergence
@@ -407,7 +407,10 @@ def _fit(record, task):
     """
     t, M, alpha, seed, _ = record
     name, options = task
-    return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
+    try:
+        return identify(t, M, alpha, fixed=MODELS[name], seed=seed, tolerance=_TOLERANCE, **options)
+    except StepError as e:  # the fit led the solver where it cannot step: no fit, and why
+        return f"fit failed ({e})"
 
 
 def _converged(fit):

@@ -142,3 +142,23 @@ def test_fits_stopped_at_the_time_limit_decide_nothing_and_say_so():
         reason = report["evidence"][effect]["reason"]
         assert reason.startswith("fits did not converge") and "time limit (0.3 s)" in reason, reason
     assert report["wall_s"] < 10.0
+
+
+def test_a_fit_the_solver_cannot_step_leaves_the_calls_undecided_with_why(monkeypatch):
+    """The solver refusing a step (chatter) in one model's fit: no internal error, both undecided, the reason."""
+    from phaseplane.identification import diagnose as diagnosis
+    from phaseplane.model.model import StepError
+
+    fit = diagnosis.identify
+
+    def chattering(*args, fixed=None, **options):
+        if fixed == diagnosis.MODELS["both"]:
+            raise StepError("more than 1000 stick-slip events in the step")
+        return fit(*args, fixed=fixed, **options)
+    monkeypatch.setattr(diagnosis, "identify", chattering)
+    params, moment = system(SYSTEMS["heavy soft"], 1)
+    record = mr.measure(mr.motion(params, moment, 4e-3, 5.0, t_start=0.3), [mr.white(0.01)], seed=6)
+    report = diagnose(record.time, record.M, record.alpha, workers=1)
+    assert report["freeplay"] is None and report["dry_friction"] is None
+    assert report["evidence"]["freeplay"]["reason"] == ("fits did not converge: the both model's fit failed (more "
+                                                        "than 1000 stick-slip events in the step)")
