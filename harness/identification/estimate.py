@@ -203,13 +203,14 @@ def _prepare(t, M, alpha, held):
     ValueError
         In one line, for a record that cannot be fitted (see ``prepare_record``).
     """
-    measured = prepare_record(t, {"M_w": M, "alpha": alpha}, min_samples=MIN_SAMPLES, may_be_constant=("M_w",))
+    # (a constant angle is refused by identify_record: diagnose reads it as a wheel that does not move)
+    measured = prepare_record(t, {"M_w": M, "alpha": alpha}, min_samples=MIN_SAMPLES,
+                              may_be_constant=("M_w", "alpha"))
     t, M, alpha = measured.t, measured.columns["M_w"], measured.columns["alpha"]
     warnings, gaps = list(measured.warnings), measured.gaps
     model = input_model(t, M, held=held, gaps=gaps, noise=measured.noise["M_w"])
     if gaps and not model.spans_gaps:
-        edges = [0] + [int(np.searchsorted(t, g.start, side="right")) for g in gaps] + [t.size]
-        first, last = max(zip(edges[:-1], edges[1:]), key=lambda pair: pair[1] - pair[0])
+        first, last = longest_stretch(t, gaps)
         if last - first < MIN_SAMPLES:
             raise ValueError(f"the longest stretch of the record without a gap has {last - first} samples; a fit "
                              f"needs at least {MIN_SAMPLES}")
@@ -218,6 +219,12 @@ def _prepare(t, M, alpha, held):
         t, M, alpha, gaps = t[first:last], M[first:last], alpha[first:last], ()
         model = input_model(t, M, held=held, noise=measured.noise["M_w"])
     return FitRecord(t, M, alpha, model, measured.noise["alpha"], tuple(gaps), tuple(warnings))
+
+
+def longest_stretch(t, gaps):
+    """(first, end): the sample indices of the longest stretch of ``t`` (s) without one of the ``gaps``."""
+    edges = [0] + [int(np.searchsorted(t, g.start, side="right")) for g in gaps] + [t.size]
+    return max(zip(edges[:-1], edges[1:]), key=lambda pair: pair[1] - pair[0])
 
 
 # --- stage 1: equation error -----------------------------------------------------
@@ -953,6 +960,9 @@ def identify_record(record, fixed=None, start=None, options=FitOptions(), worker
     fixed = _check_names(fixed or {}, "fix")
     start = _check_names(start or {}, "start from")
     started = time.perf_counter() if started is None else started
+    if np.ptp(record.alpha) == 0.0:
+        raise ValueError(f"alpha is constant ({record.alpha[0]:g}) over the whole record: the wheel does not move, "
+                         "so the record shows none of the parameters")
     if np.ptp(record.input.moment) == 0.0 and "J" not in fixed:
         raise ValueError(f"the input moment is constant ({record.input.moment[0]:g} N.m) over the whole record (free "
                          "vibration): only ratios to J are determined; fix one parameter, e.g. --fix J=VALUE")
