@@ -115,8 +115,8 @@ from ..analysis.poincare import classify_map, poincare_map
 from ..defaults import DIAGNOSE_TIME_LIMIT
 from ..model.model import StepError
 from ..process_pool import ProcessPool, WorkerDied
-from .compiled import solver
-from .estimate import PROGRESS_DELAY, FitOptions, fitted_angle, identify_record, longest_stretch, prepare_fit_record
+from .estimate import (PROGRESS_DELAY, FitOptions, fitted_angle, identify_record, longest_stretch, prepare_fit_record,
+                       warm_solver)
 
 # The nested models: the parameters each holds at zero, and the effects each has.
 MODELS = {"linear": {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}, "freeplay": {"M_TK0": 0.0, "M_TS0": 0.0},
@@ -352,17 +352,22 @@ def _fit_models(record, seed, workers, bar, limits):
     than _REFIT_GAIN units of the LR, else from its own optimum where its
     least squares stopped before converging; rounds go on while a refit
     improves something or the nested sums of squares are out of order, at
-    most _CONSISTENCY_ROUNDS of them. ``limits`` = (no round starts after,
+    most _CONSISTENCY_ROUNDS of them. A refit is one least squares of the
+    whole record from its start (no global stage, no growing windows: the
+    start is already a whole record's optimum), and never from a start
+    tried before. ``limits`` = (no round starts after,
     no fit runs after), time.monotonic() s: a fit cut by the second is None,
     one that fails the str of :func:`_fit` (a refit cut or failed leaves the
     model its fit).
     """
     noise = record.noise
     bar.set_description_str("diagnose: fitting the four models")
-    solver()  # compiled (or loaded) here, before the workers are forked
+    warm_solver(record)  # before the workers are forked
     counter = SimpleNamespace(update=bar.update)  # a tqdm bar of no total has no truth value
     # Always in worker processes, even one: a fit is stopped at the limit wherever it is (a simulation
     # included), which only ending its process can do.
+    refit = {"global_iterations": 0, "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}
+    tried = set()
     with ProcessPool(workers, payload=(record, seed, limits[1])) as pool:
         fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in MODELS], counter, limits[1])}
         for _ in range(_CONSISTENCY_ROUNDS):
@@ -374,18 +379,20 @@ def _fit_models(record, seed, workers, bar, limits):
                 # the best of the other optima as this model's start, if it promises the gain; else its own
                 starts = [{**_optimum(fits[other]), **fixed} for other in MODELS if other != name]
                 cost, start = min(((_ssr_at(s, record), i, s) for i, s in enumerate(starts)))[::2]
-                if cost < _ssr(fits[name]) - gain:
-                    tasks.append((name, {"start": start, "global_iterations": 0}))
-                elif not _converged(fits[name]):
-                    tasks.append((name, {"start": _optimum(fits[name]), "global_iterations": 0}))
+                if cost >= _ssr(fits[name]) - gain:
+                    start = None if _converged(fits[name]) else _optimum(fits[name])
+                key = None if start is None else (name, tuple(sorted(start.items())))
+                if key is not None and key not in tried:
+                    tried.add(key)
+                    tasks.append((name, {"start": start, **refit}))
             if not tasks:
                 break
             bar.set_description_str("diagnose: refitting from the other models' optima")
             improved = False
-            for name, refit in _run(pool, tasks, counter, limits[1]).items():
-                if isinstance(refit, dict) and _ssr(refit) < _ssr(fits[name]) - gain or (
-                        not _converged(fits[name]) and _converged(refit) and _ssr(refit) <= _ssr(fits[name]) + gain):
-                    fits[name], improved = refit, True
+            for name, new in _run(pool, tasks, counter, limits[1]).items():
+                if isinstance(new, dict) and _ssr(new) < _ssr(fits[name]) - gain or (
+                        not _converged(fits[name]) and _converged(new) and _ssr(new) <= _ssr(fits[name]) + gain):
+                    fits[name], improved = new, True
             if not improved and not _disorder(fits, noise):
                 break
     return fits
@@ -430,7 +437,7 @@ def _fit(record, task):
                          **options)
     try:
         return identify_record(fit_record, fixed=MODELS[name], start=start, options=options)
-    except StepError as e:  # the fit led the solver where it cannot step: no fit, and why
+    except (StepError, ValueError) as e:  # the fit led the solver where it cannot step: no fit, and why
         return f"fit failed ({e})"
 
 

@@ -88,7 +88,7 @@ from .input_model import InputModel, dominant_frequency_share, input_model
 from .simulator import PARAMETER_NAMES, simulate_input
 
 __all__ = ["FitOptions", "FitRecord", "dominant_frequency_share", "fitted_angle", "identify", "identify_record",
-           "prepare_fit_record"]
+           "prepare_fit_record", "warm_solver"]
 
 STATE_NAMES = ("alpha_start", "alpha_dot_start")
 # The optimizer's variables: M_TS0 is replaced by delta = M_TS0 - M_TK0 >= 0.
@@ -238,7 +238,8 @@ def equation_error_guess(record, fixed):
     averaged away, no derivative of the record taken. For each alpha_0 of a
     scan up to max|a| it is then linear least squares in J, mu, k, M_TK0; the
     best alpha_0 is kept. sgn(a') and luz(a) come from a cubic Savitzky-Golay
-    smoothing over 0.15 s. The stuck intervals are not masked out: telling
+    smoothing over 0.15 s, or a quarter of the angle's strongest period where
+    that is shorter (:func:`_detect_window`). The stuck intervals are not masked out: telling
     them from slow slipping needs a velocity threshold, and on noisy records
     every threshold tried misclassified half the samples and ruined J, while
     unmasked sticking only errs by the friction moment (at most M_TS0) where
@@ -260,7 +261,7 @@ def equation_error_guess(record, fixed):
     """
     t, M, alpha = record.t, record.input.moment, record.alpha
     dt = float(np.median(np.diff(t)))
-    detect = _smoother(_DETECT_WINDOW / dt, alpha.size)
+    detect = _smoother(_detect_window(t, alpha) / dt, alpha.size)
     a, v = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(2))
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
     kernels = _modulating_kernels(min(_MODULATING_WINDOW / dt, alpha.size / 2), dt)
@@ -279,9 +280,9 @@ def equation_error_guess(record, fixed):
     guess = best[0]
     for name in ("mu", "k", "M_TK0"):
         guess[name] = max(guess[name], 0.0)
-    # No natural frequency above a tenth of the Nyquist one: the record cannot show it, and the
+    # No natural frequency (nor decay rate mu/J) above a tenth of the Nyquist one: the record cannot show it, and the
     # exact solver's cost grows with it (a single-frequency record leaves J free to go to 0).
-    guess["J"] = max(guess["J"], guess["k"] * (10.0 * dt / math.pi) ** 2, 1e-12)
+    guess["J"] = max(guess["J"], guess["k"] * (10.0 * dt / math.pi) ** 2, guess["mu"] * 10.0 * dt / math.pi, 1e-12)
     stuck = np.abs(v) <= 3.0 * v_noise
     net = np.abs(M - guess["k"] * luz(a, guess["alpha_0"]))[stuck]
     held = float(np.percentile(net, 50)) if net.size else 0.0
@@ -289,6 +290,13 @@ def equation_error_guess(record, fixed):
     guess.update(alpha_start=float(a[0]), alpha_dot_start=float(v[0]))
     guess.update(_variables_of(fixed))
     return guess
+
+
+def _detect_window(t, alpha):
+    """_DETECT_WINDOW (s), or a quarter of the angle's strongest period where that is shorter: the smoothing
+    must pass the motion (a cubic filter over 0.15 s flattened a 10 Hz swing, and the guess gave k = 0)."""
+    line = dominant_frequency_share(t, alpha)[1]
+    return min(_DETECT_WINDOW, 0.5 * math.pi / line) if line > 0.0 else _DETECT_WINDOW
 
 
 def _smoother(samples, size):
@@ -395,24 +403,25 @@ class _Problem:
         return params
 
     def angle(self, x):
-        """Simulated alpha (rad) at the record's samples."""
-        v = self.values(x)
-        return simulate_input(self.parameters(x), self.record.input, v["alpha_start"], v["alpha_dot_start"])
-
-    def residual(self, x):
-        """The output error whitened by the angle's noise model (rad); None where the model cannot be stepped.
+        """Simulated alpha (rad) at the record's samples.
 
         A candidate whose free motion is faster than the record's Nyquist
-        rate (sqrt(k/J) or mu/J) is refused unsimulated: the record cannot
-        show such a motion, and the exact solver's cost grows with its rate
-        (an absurd J of 1e-11 took minutes a simulation).
+        rate (sqrt(k/J) or mu/J) is refused unsimulated (StepError): the
+        record cannot show such a motion, and the exact solver's cost grows
+        with its rate (an absurd J of 1e-11 took minutes a simulation).
         """
-        p = self.parameters(x)
+        p, v = self.parameters(x), self.values(x)
         if not p["J"] > 0.0 or max(math.sqrt(p["k"] / p["J"]), p["mu"] / p["J"]) > self.fastest:
-            return None
+            raise StepError(f"the free motion of J = {p['J']:.3g} kg.m2, mu = {p['mu']:.3g} N.m.s/rad, "
+                            f"k = {p['k']:.3g} N.m/rad is faster than the record's Nyquist rate")
+        return simulate_input(p, self.record.input, v["alpha_start"], v["alpha_dot_start"])
+
+    def residual(self, x):
+        """The output error whitened by the angle's noise model (rad); None where the model cannot be stepped
+        (or is refused: :meth:`angle`)."""
         try:
             error = self.angle(x) - self.record.alpha
-        except StepError:  # Zeno-like chatter of an absurd candidate
+        except StepError:  # Zeno-like chatter of an absurd candidate, or a motion the record cannot show
             return None
         return self.record.noise.whiten(error, self.record.t)
 
@@ -592,7 +601,9 @@ def _local_stage(problem, scales, max_evaluations, runs, tolerance=1e-10):
                                           njev=1, status=0, message="stopped at the wall-time bound")
             fit.converged, fit.timed_out = False, True
             return fit
-    fit.converged, fit.timed_out = bool(fit.status > 0), False
+    # (a fit whose every point the model refused, the failed residual throughout, has converged to nothing)
+    fit.converged = bool(fit.status > 0) and (failed is None or best["cost"] < float(failed @ failed))
+    fit.timed_out = False
     given = best.get("given")
     if given is None or given[3] > 0 or not np.array_equal(given[0], fit.x):  # the covariance needs a fresh one
         with runs.on(problem), runs.grace():
@@ -722,12 +733,13 @@ def _intervals(points, limit, s, scales, influential):
             continue
         names, cov, _, _ = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
         values = {**problem.parameters(fit.x), **problem.values(fit.x)}
-        errors = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
+        with np.errstate(invalid="ignore"):  # a variance below 0 by rounding: no interval (NaN, left out)
+            errors = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
         if len(points) > 1:
             errors["M_TS0"] = errors["M_TK0"] if "M_TK0" in influential else 0.0
         width = math.sqrt((limit - ssr) / (s * s))
         for name, error in errors.items():
-            if name in influential or name == "M_TS0":
+            if math.isfinite(error) and (name in influential or name == "M_TS0"):
                 low, high = ci.get(name, (math.inf, -math.inf))
                 ci[name] = [min(low, values[name] - width * error), max(high, values[name] + width * error)]
     if len(points) > 1:
@@ -966,15 +978,27 @@ def identify_record(record, fixed=None, start=None, options=FitOptions(), worker
     if np.ptp(record.input.moment) == 0.0 and "J" not in fixed:
         raise ValueError(f"the input moment is constant ({record.input.moment[0]:g} N.m) over the whole record (free "
                          "vibration): only ratios to J are determined; fix one parameter, e.g. --fix J=VALUE")
-    solver()  # compiled (or loaded) here, before any worker is forked
+    warm_solver(record)
     # The matrices are small (samples x parameters): BLAS threads only contend, with the workers and
     # with each other, and slowed the linear algebra tenfold on a busy machine.
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(file=sys.stderr, disable=not progress, unit="run", delay=PROGRESS_DELAY) as bar:
         runs = _Runs(workers, bar, started + options.time_limit)
-        report = _estimate(record, fixed, start, options, runs)
+        try:
+            report = _estimate(record, fixed, start, options, runs)
+        except StepError as e:  # the best point found cannot be stepped over the record: no fit
+            raise ValueError(f"no fit: the best parameters found cannot be simulated over the record ({e}); "
+                             f"does the angle respond to the moment?") from None
     report["wall_s"] = time.perf_counter() - started
     return report
+
+
+def warm_solver(record):
+    """The solver compiled (or loaded) and run once on ``record``'s input model, here: workers forked after it
+    inherit its machine code, which each would otherwise load again on its first simulation (0.4 s)."""
+    solver()
+    simulate_input({"J": 1.0, "mu": 1.0, "k": 1.0, "alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0},
+                   record.head(min(MIN_SAMPLES, record.t.size)).input)
 
 
 def _free_variables(fixed):

@@ -255,8 +255,11 @@ def test_bad_options_are_one_line_value_errors(option, value):
         identify(t, M, alpha, held=True, **{option: value})
 
 
-def test_ctrl_c_stops_identify_with_workers_within_a_second(record_csv, tmp_path):
+def test_ctrl_c_stops_identify_with_workers_within_a_second(tmp_path):
     """A terminal's Ctrl-C to the command and its worker processes: one line, exit 130, no process left."""
+    t, M, alpha, _ = noisy_record(60.0, SIGMA)  # a record long enough that the fit is still running at the signal
+    record_csv = tmp_path / "long.csv"
+    np.savetxt(record_csv, np.column_stack([t, M, alpha]), delimiter=",", header="t,M,alpha", comments="")
     command = [sys.executable, "-m", "phaseplane", "identify", str(record_csv), *COLUMNS, "--held-input",
                "--workers", "2", "--no-progress", "--global-iterations", "200"]
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
