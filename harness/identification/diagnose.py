@@ -72,7 +72,9 @@ the record cannot show:
    beyond the freeplay edges); LR above the floor but the estimate below it
    is undecided, "the effect is below the record's resolution". It is
    **absent** when the record bounds it (95 %) below the floor, with LR or
-   the estimate's own significance below ABSENT_LR (9). Otherwise it is
+   the estimate's own significance below ABSENT_LR (9), the best model
+   determines J and k, and the model with the effect held at the floor
+   (refitted) fits worse by FLOOR_LR (:func:`_check_absent`). Otherwise it is
    **undecided** (None), with the reason: an angle that never leaves the
    freeplay, stays on one side of 0 or does not respond to the moment at
    all, fits that did not converge, a best model that misfits the record by
@@ -156,6 +158,10 @@ _TOLERANCE = 1e-6
 # Rounds of refitting each model from the others' optima (and from its own, where not converged), and the
 # gain (in units of the LR) a start must promise.
 _CONSISTENCY_ROUNDS, _REFIT_GAIN = 3, 1.0
+# An absent call needs the model with the effect held at the resolution to fit worse by this many units of
+# the LR (chi^2 with 1 degree of freedom, 95 %): :func:`_check_absent`.
+FLOOR_LR = 3.84
+_PARAMETER = {"freeplay": "alpha_0", "dry_friction": "M_TK0"}
 # Nested sums of squares count as ordered within this many units of the LR (far below ABSENT_LR).
 ORDER_TOLERANCE = 1.0
 # The share of the time limit (defaults.DIAGNOSE_TIME_LIMIT) after which no refit starts (the fits then
@@ -247,6 +253,7 @@ def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=DIAGN
             report = _undecided(record, f"fits did not converge: {reasons}", warnings)
         else:
             report = _calls(record, fits, growth, whole.t[-1], warnings)
+            _check_absent(record, fits, report, seed, workers, limits[1])
     report["wall_s"] = time.perf_counter() - started
     return report
 
@@ -432,11 +439,11 @@ def _fit(record, task):
     fit_record, seed, limit = record
     name, options = task
     options = dict(options)
-    start = options.pop("start", None)
+    start, fixed = options.pop("start", None), options.pop("fixed", None) or MODELS[name]
     options = FitOptions(seed=seed, tolerance=_TOLERANCE, time_limit=max(_OWN_STOP * (limit - time.monotonic()), 1e-3),
                          **options)
     try:
-        return identify_record(fit_record, fixed=MODELS[name], start=start, options=options)
+        return identify_record(fit_record, fixed=fixed, start=start, options=options)
     except (StepError, ValueError) as e:  # the fit led the solver where it cannot step: no fit, and why
         return f"fit failed ({e})"
 
@@ -517,6 +524,61 @@ def _calls(record, fits, growth, t_end, warnings):
                     **_periodic_features(record, decay_rate))
     return {"freeplay": calls["freeplay"], "dry_friction": calls["dry_friction"], "confidence": confidence,
             "evidence": evidence, "warnings": warnings}
+
+
+def _check_absent(record, fits, report, seed, workers, limit):
+    """Each absent call of ``report`` checked by a fit at the resolution (module docstring, 6); undecided where
+    that fit is not worse by FLOOR_LR.
+
+    "Absent" claims the effect is below the resolution; the linearised
+    interval that says so can be too narrow where the effect's parameter
+    sits at 0, a kink of the friction law (the staircase of sgn): the model
+    with the effect is refitted with its parameter held at the resolution
+    (one least squares from its optimum), and must fit the record worse by
+    more than FLOOR_LR units of the LR. Nor is an effect absent where the
+    best model leaves J or k undetermined (95 % interval reaching 0): the
+    fits then follow the record's dynamic stiffness at the forcing
+    frequency, and a bound on the effect holds only for their wrong J and k.
+    """
+    evidence, noise = report["evidence"], record.noise
+    unit = _units(fits, noise)[2]
+    tasks, models = [], {}
+    best = fits[evidence["best_model"]]
+    loose = [name for name in ("J", "k") if best["ci95"][name] is None or best["ci95"][name][0] <= 0.0]
+    for effect, parameter in _PARAMETER.items():
+        if evidence[effect]["call"] != "absent":
+            continue
+        if loose:
+            _undecide(report, effect, f"weak evidence: the best model's {' and '.join(loose)} "
+                                      f"{'is' if len(loose) == 1 else 'are'} not determined by the record (95 % "
+                                      f"interval reaching 0): no bound on {parameter} holds")
+            continue
+        models[effect] = next(n for n, e in _EFFECTS.items() if e == _EFFECTS[evidence["best_model"]] | {effect})
+        floor = {parameter: evidence[effect]["resolution"]}
+        tasks.append((effect, {"start": {**_optimum(fits[models[effect]]), **floor},
+                               "fixed": {**MODELS[models[effect]], **floor}, "global_iterations": 0,
+                               "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}))
+    if not tasks:
+        return
+    with ProcessPool(min(workers, len(tasks)), payload=(record, seed, limit)) as pool:
+        held = _run(pool, tasks, SimpleNamespace(update=lambda n: None), limit)
+    for effect, parameter in _PARAMETER.items():
+        if effect not in models:
+            continue
+        found, fit = evidence[effect], held.get(effect)
+        lr = (_ssr(fit) - _ssr(fits[models[effect]])) / unit if isinstance(fit, dict) else None
+        found["likelihood_ratio_at_resolution"] = lr
+        if lr is None or lr < FLOOR_LR:
+            why = "did not finish" if lr is None else f"fits worse by LR {lr:.1f} only"
+            _undecide(report, effect, f"weak evidence: the record does not bound {parameter} below the resolution "
+                                      f"({found['resolution']:.3g}): the {models[effect]} model held there {why}")
+
+
+def _undecide(report, effect, reason):
+    """An effect's call in ``report`` made undecided, for ``reason``."""
+    found = report["evidence"][effect]
+    found["call"], found["reason"], report[effect], report["confidence"][effect] = "undecided", reason, None, None
+    report["warnings"].append(f"{effect.replace('_', ' ')}: {reason}")
 
 
 def _unconverged(fits, noise):

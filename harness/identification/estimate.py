@@ -1152,8 +1152,8 @@ def _report(points, scales, record, fixed):
     problem, fit = min(points, key=lambda point: _ssr(point[1]))
     names, cov, influential, s = _uncertainty(problem, fit.x, fit.jac, fit.fun, scales)
     values = {**problem.parameters(fit.x), **{n: problem.values(fit.x)[n] for n in STATE_NAMES}}
-    sd = np.sqrt(np.diag(cov))
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):  # a variance below 0 by rounding: no correlation
+        sd = np.sqrt(np.diag(cov))
         corr = cov / np.outer(sd, sd)
     matrix = [[None if not np.isfinite(r) else float(r) for r in row] for row in corr.tolist()]
     profiled = len(points) > 1
