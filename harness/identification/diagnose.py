@@ -557,7 +557,7 @@ def _check_absent(record, fits, report, seed, workers, limit):
         floor = {parameter: evidence[effect]["resolution"]}
         tasks.append((effect, {"start": {**_optimum(fits[models[effect]]), **floor},
                                "fixed": {**MODELS[models[effect]], **floor}, "global_iterations": 0,
-                               "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}))
+                               "profile": False, "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}))
     if not tasks:
         return
     with ProcessPool(min(workers, len(tasks)), payload=(record, seed, limit)) as pool:
