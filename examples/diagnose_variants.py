@@ -49,7 +49,7 @@ def main(out=".", figure="diagnose.png"):
             path = Path(out) / f"variant{variant}.csv"
             np.savetxt(path, np.column_stack([t, M, alpha]), delimiter=",", header="t,M,alpha", comments="",
                        fmt="%.17g")
-            report = pp.diagnose(t, M, alpha)
+            report = pp.diagnose(t, M, alpha, held=True)  # the FMU holds M_ext over each step
             print(f"{path}: freeplay {report['freeplay']}, dry friction {report['dry_friction']}, confidence "
                   f"{report['confidence']}, {report['wall_s']:.1f} s")
             diagnosis_row(row, t, M, alpha, report, label=f"variant {variant} ")

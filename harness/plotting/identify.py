@@ -57,7 +57,8 @@ def diagnosis_row(axes, t, M, alpha, report, label=""):
     for ax, name in zip(axes[1:], MODELS):
         model = evidence["models"][name]
         ax.plot(M_thin, 1e3 * alpha_thin, lw=0.4, color="0.75")
-        ax.plot(*_thin(M, 1e3 * fitted_angle(model, t, M)), lw=0.5, color="C3" if name == evidence["best_model"]
+        angle = fitted_angle({**model, "record": {"input": evidence["input"]}}, t, M)  # the fits' input model
+        ax.plot(*_thin(M, 1e3 * angle), lw=0.5, color="C3" if name == evidence["best_model"]
                 else "C1")
         best = "\nbest by BIC" if name == evidence["best_model"] else "\n"
         ax.set_title(f"{name} model: chi2/N = {model['chi2'] / evidence['fitted_samples']:.3g}{best}", loc="left")

@@ -1,4 +1,8 @@
-"""phaseplane diagnose: the paper's four variants told apart, undecidable records said so, the CLI."""
+"""phaseplane diagnose: the paper's four variants told apart, undecidable records said so, the CLI.
+
+The records here are the model's own with the moment held over each step (``simulate_record``, the FMI
+rule), so diagnose is told so (``held=True``, ``--held-input``): tests/identification/test_diagnose_measured.py
+has records of a continuous moment made outside the project."""
 
 import json
 import math
@@ -8,6 +12,7 @@ import pytest
 
 from phaseplane import cli
 from phaseplane.identification import diagnose as diagnosis
+from phaseplane.identification.estimate import prepare_fit_record
 from phaseplane.identification.simulator import simulate_record
 from phaseplane.noise import sigma_from_power
 
@@ -33,7 +38,7 @@ def record(params, M_of_t, duration=4.0, seed=1):
 def test_the_four_variants_are_told_apart(variant):
     params = {**TABLE1, **VARIANTS[variant]}
     t, M, alpha, _ = record(params, lambda t: np.sin(OMEGA * t), seed=variant)
-    report = diagnosis.diagnose(t, M, alpha)
+    report = diagnosis.diagnose(t, M, alpha, held=True)
     assert report["freeplay"] is (params["alpha_0"] > 0.0), report["evidence"]["freeplay"]
     assert report["dry_friction"] is (params["M_TK0"] > 0.0), report["evidence"]["dry_friction"]
     assert all(0.9 < c <= 1.0 for c in report["confidence"].values()), report["confidence"]
@@ -61,7 +66,7 @@ def test_motion_inside_the_freeplay_leaves_freeplay_undecided():
     start = {"alpha_start": (M_w0 * response).real, "alpha_dot_start": (1j * OMEGA * M_w0 * response).real}
     clean = simulate_record(params, t, M, **start)
     assert np.max(np.abs(clean)) < TABLE1["alpha_0"]  # the premise
-    report = diagnosis.diagnose(t, M, clean + np.random.default_rng(5).normal(0.0, SIGMA, t.size))
+    report = diagnosis.diagnose(t, M, clean + np.random.default_rng(5).normal(0.0, SIGMA, t.size), held=True)
     assert report["freeplay"] is None and report["confidence"]["freeplay"] is None
     assert any(w.startswith("freeplay: ") for w in report["warnings"]), report["warnings"]
     assert report["dry_friction"] is not True
@@ -72,9 +77,14 @@ def test_a_wheel_held_by_static_friction_decides_nothing():
     params = {**TABLE1, **VARIANTS[3]}
     t, M, alpha, clean = record(params, lambda t: 0.15 * np.sin(OMEGA * t), duration=2.0)
     assert np.all(clean == 0.0)  # the premise: stuck throughout
-    report = diagnosis.diagnose(t, M, alpha)
+    report = diagnosis.diagnose(t, M, alpha, held=True)
     assert report["freeplay"] is None and report["dry_friction"] is None
     assert any("hardly responds" in w for w in report["warnings"]), report["warnings"]
+
+
+def _input(t, M):
+    """A prepared record of the held moment ``M`` (its angle, not used, at rest)."""
+    return prepare_fit_record(t, M, np.zeros_like(t), held=True)
 
 
 def test_sensitivity_tells_a_chaotic_motion_from_a_regular_one():
@@ -84,10 +94,10 @@ def test_sensitivity_tells_a_chaotic_motion_from_a_regular_one():
     chaotic = {"J": 0.3, "mu": 0.4, "k": 200.0, "alpha_0": 0.005, "M_TK0": 0.0, "M_TS0": 0.0}
     state = {"alpha_start": 0.0, "alpha_dot_start": 0.0}
     fit = {"estimates": chaotic, "initial_state": {"estimates": state}}
-    growth, horizon = diagnosis._sensitivity(t, 1.5 * np.sin(7.9593 * t), fit)
+    growth, horizon = diagnosis._sensitivity(_input(t, 1.5 * np.sin(7.9593 * t)), fit)
     assert growth > 1e3 and 2.0 <= horizon < 8.0, (growth, horizon)
     fit = {"estimates": {**TABLE1, **VARIANTS[1]}, "initial_state": {"estimates": state}}
-    growth, horizon = diagnosis._sensitivity(t, np.sin(OMEGA * t), fit)
+    growth, horizon = diagnosis._sensitivity(_input(t, np.sin(OMEGA * t)), fit)
     assert growth < 10.0 and horizon == t[-1], (growth, horizon)
 
 
@@ -100,14 +110,15 @@ def test_cli_json_text_and_plot(tmp_path, capsys):
     path = tmp_path / "record.csv"
     np.savetxt(path, np.column_stack([t, M, alpha]), delimiter=",", header="t,M,alpha", comments="")
     png = tmp_path / "diagnosis.png"
-    assert cli.main(["diagnose", str(path), *COLUMNS, "--json", "--plot", str(png), "--workers", "1"]) == 0
+    argv = ["diagnose", str(path), *COLUMNS, "--held-input", "--workers", "1"]
+    assert cli.main([*argv, "--json", "--plot", str(png)]) == 0
     captured = capsys.readouterr()
     report = json.loads(captured.out)  # stdout is the JSON alone; any progress went to stderr
     assert set(report) >= {"freeplay", "dry_friction", "evidence", "confidence", "warnings", "wall_s"}
     assert report["freeplay"] is True and report["dry_friction"] is False
     assert set(report["evidence"]["models"]) == {"linear", "freeplay", "friction", "both"}
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert cli.main(["diagnose", str(path), *COLUMNS, "--workers", "1", "--no-progress"]) == 0
+    assert cli.main([*argv, "--no-progress"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("freeplay: present") and "dry friction: absent" in text
 
