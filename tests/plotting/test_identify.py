@@ -35,7 +35,7 @@ STARTS = {name: A0 * (1 + 0.25 * i) for i, name in enumerate(MODELS)}
 REPORT = {
     "freeplay": True, "dry_friction": None,
     "confidence": {"freeplay": 0.97, "dry_friction": None},
-    "evidence": {"best_model": "friction", "fitted_samples": 1000,
+    "evidence": {"best_model": "friction", "fitted_samples": 1000, "input": {"kind": "held"},
                  "models": {name: _model(a0, 2000.0 + i) for i, (name, a0) in enumerate(STARTS.items())}},
 }
 
