@@ -129,6 +129,9 @@ _EFFECTS = {"linear": frozenset(), "freeplay": frozenset({"freeplay"}), "frictio
 _NESTED = (("linear", "freeplay"), ("linear", "friction"), ("freeplay", "both"), ("friction", "both"))
 # Free quantities of each: J, mu, k and the initial state, then alpha_0, M_TK0 and M_TS0 - M_TK0.
 _FREE = {"linear": 5, "freeplay": 6, "friction": 7, "both": 8}
+# The order the fits are handed to the workers: the costliest first (more free quantities, and the M_TS0
+# search of the models with friction), so that the workers finish together (longest processing time first).
+_BY_COST = sorted(MODELS, key=_FREE.get, reverse=True)
 _DOF = {"freeplay": 1, "dry_friction": 2}
 PRESENT_LR, ABSENT_LR = 25.0, 9.0
 # The record's resolution (module docstring, 5): shares of the angle's and of the moment's amplitude.
@@ -376,13 +379,14 @@ def _fit_models(record, seed, workers, bar, limits):
     refit = {"global_iterations": 0, "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}
     tried = set()
     with ProcessPool(workers, payload=(record, seed, limits[1])) as pool:
-        fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in MODELS], counter, limits[1])}
+        fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in _BY_COST], counter, limits[1])}
         for _ in range(_CONSISTENCY_ROUNDS):
             if not all(isinstance(fit, dict) for fit in fits.values()) or time.monotonic() > limits[0]:
                 break
             gain = _REFIT_GAIN * _units(fits, noise)[2]
             tasks = []
-            for name, fixed in MODELS.items():
+            for name in _BY_COST:
+                fixed = MODELS[name]
                 # the best of the other optima as this model's start, if it promises the gain; else its own
                 starts = [{**_optimum(fits[other]), **fixed} for other in MODELS if other != name]
                 cost, start = min(((_ssr_at(s, record), i, s) for i, s in enumerate(starts)))[::2]

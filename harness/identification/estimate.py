@@ -35,7 +35,8 @@ Stages
 2. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
    output error, the initial state included, on the first ``2*global_window``
    seconds, then on doubling lengths up to the whole record, each fit
-   starting from the last; delta (below) held, since with a held input the
+   starting from the last (those that only start another to a relative
+   tolerance of 1e-3: they need the basin, not the last digits); delta (below) held, since with a held input the
    output error is a staircase in it (a breakaway can only happen at a
    sample step). The Jacobian is by finite differences, with two rank-one
    (Broyden) updates from the steps between two of them, and a fresh one
@@ -110,6 +111,8 @@ TIME_LIMIT = 600.0
 # many stairs and gives the mean slope; a tiny one sees a zero or an infinite
 # derivative. A continuous input has no stairs, and 1 % is still far above rounding.
 _FD_STEP = 1e-2
+# Relative tolerance of a least squares whose optimum only starts another (_growing_fits).
+_START_TOLERANCE = 1e-3
 # Jacobians of the local stage between two by finite differences: rank-one updates from the steps
 # (Broyden's), each saving a simulation per free variable.
 _BROYDEN_UPDATES = 2
@@ -1114,9 +1117,13 @@ def _growing_fits(record, starts, smooth, M_TS0, horizons, scales, options, runs
             break
         runs.stage(f"least squares on {t[n - 1] - t[0]:.3g} s")
         tried = []
+        # A fit that only starts another (a shorter horizon; the whole record's where the M_TS0 search and a
+        # last fit follow, M_TS0 free) needs its basin, not its last digits.
+        last = n == t.size and M_TS0 is not None
+        tolerance = options.tolerance if last else max(options.tolerance, _START_TOLERANCE)
         for start_values in starts:
             here = _Problem(record.head(n), start_values, smooth, M_TS0)
-            tried.append((here, _local_stage(here, scales, options.local_evaluations, runs, options.tolerance)))
+            tried.append((here, _local_stage(here, scales, options.local_evaluations, runs, tolerance)))
         problem, fit = min(tried, key=lambda pair: _ssr(pair[1]))
         fits.append(fit)
         starts = [problem.values(fit.x)]
