@@ -710,13 +710,29 @@ def _profile_delta(problem, fit, scales, runs):
             delta = max(centre + direction * step * offset, 0.0)
             start = {**previous[0].values(previous[1].x), "delta": delta}
             here = problem.with_base(start)
-            previous = (here, _local_stage(here, scales, _PROFILE_EVALUATIONS, runs, _PROFILE_TOLERANCE))
+            previous = (here, _unchanged(here, previous[1], runs)
+                        or _local_stage(here, scales, _PROFILE_EVALUATIONS, runs, _PROFILE_TOLERANCE))
             points.append(previous)
             if _ssr(previous[1]) > limit or delta == 0.0 or runs.out_of_time:
                 break
         if runs.out_of_time:
             break
     return sorted(points, key=lambda point: point[0].base["delta"])
+
+
+def _unchanged(problem, fit, runs):
+    """``fit`` (of the neighbouring profile point) where ``problem``'s delta leaves its motion as it is, else None.
+
+    M_TS0 acts only through the stick condition at a stop (|M_net| <= M_S):
+    where no stop of the fitted motion changes its outcome, the motion at
+    the new delta is the same to the last bit, and the neighbour's optimum
+    (with its Jacobian) is taken for this point's: one simulation tells,
+    instead of a least squares (on a record whose wheel never sticks, every
+    point of the profile).
+    """
+    with runs.on(problem):
+        residual = runs.residuals([fit.x])[0]
+    return fit if residual is not None and np.array_equal(residual, fit.fun) else None
 
 
 def _intervals(points, limit, s, scales, influential):
