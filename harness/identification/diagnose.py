@@ -99,6 +99,7 @@ the record cannot show:
    distortion of the steady response (single-sine input).
 """
 
+import contextlib
 import math
 import os
 import signal
@@ -132,6 +133,10 @@ _FREE = {"linear": 5, "freeplay": 6, "friction": 7, "both": 8}
 # The order the fits are handed to the workers: the costliest first (more free quantities, and the M_TS0
 # search of the models with friction), so that the workers finish together (longest processing time first).
 _BY_COST = sorted(MODELS, key=_FREE.get, reverse=True)
+# The model that contains every other: its first fit has no global stage of its own (it starts from the
+# others' optima, which had theirs, in the refits); too poor a fit of it can only hide an effect, which
+# the checks of the absent calls catch, never make one appear.
+_BIGGEST = "both"
 _DOF = {"freeplay": 1, "dry_friction": 2}
 PRESENT_LR, ABSENT_LR = 25.0, 9.0
 # The record's resolution (module docstring, 5): shares of the angle's and of the moment's amplitude.
@@ -242,21 +247,27 @@ def diagnose(t, M, alpha, seed=0, workers=None, progress=False, time_limit=DIAGN
     else:
         limits = (time.monotonic() + REFIT_SHARE * time_limit, time.monotonic() + time_limit)
         whole = record
-        with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar:
-            fits = _fit_models(record, seed, workers, bar, limits)
+        # Always in worker processes, even one: a fit is stopped at the limit wherever it is (a simulation
+        # included), which only ending its process can do. One pool for all the fits of a record.
+        with tqdm(file=sys.stderr, disable=not progress, unit="fit", delay=PROGRESS_DELAY) as bar, \
+                contextlib.ExitStack() as pools:
+            pool = pools.enter_context(ProcessPool(workers, payload=(record, seed, limits[1])))
+            fits = _fit_models(pool, record, bar, limits)
             if all(isinstance(fit, dict) for fit in fits.values()):
                 growth, horizon = _sensitivity(record, fits[_best(fits, noise)])
                 if horizon < t[-1]:  # refit where the record is still predictable
                     record = record.head(int(np.searchsorted(t, horizon, side="right")))
-                    fits = _fit_models(record, seed, workers, bar, limits)
-        failed = {name: fit or f"fit did not finish within the time limit ({time_limit:g} s)"
-                  for name, fit in fits.items() if not isinstance(fit, dict)}
-        if failed:
-            reasons = "; ".join(f"the {name} model's {why}" for name, why in failed.items())
-            report = _undecided(record, f"fits did not converge: {reasons}", warnings)
-        else:
-            report = _calls(record, fits, growth, whole.t[-1], warnings)
-            _check_absent(record, fits, report, seed, workers, limits[1])
+                    pool.close()
+                    pool = pools.enter_context(ProcessPool(workers, payload=(record, seed, limits[1])))
+                    fits = _fit_models(pool, record, bar, limits)
+            failed = {name: fit or f"fit did not finish within the time limit ({time_limit:g} s)"
+                      for name, fit in fits.items() if not isinstance(fit, dict)}
+            if failed:
+                reasons = "; ".join(f"the {name} model's {why}" for name, why in failed.items())
+                report = _undecided(record, f"fits did not converge: {reasons}", warnings)
+            else:
+                report = _calls(record, fits, growth, whole.t[-1], warnings)
+                _check_absent(pool, record, fits, report, limits[1])
     report["wall_s"] = time.perf_counter() - started
     return report
 
@@ -354,8 +365,8 @@ def _best(fits, noise):
     return min(fits, key=lambda name: (ssr[name] / unit + _FREE[name] * math.log(n_eff), _FREE[name]))
 
 
-def _fit_models(record, seed, workers, bar, limits):
-    """The four models fitted (in ``workers`` processes, one fit each), then refitted until consistent.
+def _fit_models(pool, record, bar, limits):
+    """The four models fitted (in the workers of ``pool``, one fit each), then refitted until consistent.
 
     Each is refitted from the best of the other models' optima (the effects
     it lacks set to 0) where that point fits better than its own fit by more
@@ -368,44 +379,42 @@ def _fit_models(record, seed, workers, bar, limits):
     tried before. ``limits`` = (no round starts after,
     no fit runs after), time.monotonic() s: a fit cut by the second is None,
     one that fails the str of :func:`_fit` (a refit cut or failed leaves the
-    model its fit).
+    model its fit). ``pool``: a ProcessPool whose payload is ``(record, seed, limits[1])``.
     """
     noise = record.noise
     bar.set_description_str("diagnose: fitting the four models")
     warm_solver(record)  # before the workers are forked
     counter = SimpleNamespace(update=bar.update)  # a tqdm bar of no total has no truth value
-    # Always in worker processes, even one: a fit is stopped at the limit wherever it is (a simulation
-    # included), which only ending its process can do.
     refit = {"global_iterations": 0, "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}
     tried = set()
-    with ProcessPool(workers, payload=(record, seed, limits[1])) as pool:
-        fits = {**dict.fromkeys(MODELS), **_run(pool, [(name, {}) for name in _BY_COST], counter, limits[1])}
-        for _ in range(_CONSISTENCY_ROUNDS):
-            if not all(isinstance(fit, dict) for fit in fits.values()) or time.monotonic() > limits[0]:
-                break
-            gain = _REFIT_GAIN * _units(fits, noise)[2]
-            tasks = []
-            for name in _BY_COST:
-                fixed = MODELS[name]
-                # the best of the other optima as this model's start, if it promises the gain; else its own
-                starts = [{**_optimum(fits[other]), **fixed} for other in MODELS if other != name]
-                cost, start = min(((_ssr_at(s, record), i, s) for i, s in enumerate(starts)))[::2]
-                if cost >= _ssr(fits[name]) - gain:
-                    start = None if _converged(fits[name]) else _optimum(fits[name])
-                key = None if start is None else (name, tuple(sorted(start.items())))
-                if key is not None and key not in tried:
-                    tried.add(key)
-                    tasks.append((name, {"start": start, **refit}))
-            if not tasks:
-                break
-            bar.set_description_str("diagnose: refitting from the other models' optima")
-            improved = False
-            for name, new in _run(pool, tasks, counter, limits[1]).items():
-                if isinstance(new, dict) and _ssr(new) < _ssr(fits[name]) - gain or (
-                        not _converged(fits[name]) and _converged(new) and _ssr(new) <= _ssr(fits[name]) + gain):
-                    fits[name], improved = new, True
-            if not improved and not _disorder(fits, noise):
-                break
+    first = [(name, {} if name != _BIGGEST else {"global_iterations": 0}) for name in _BY_COST]
+    fits = {**dict.fromkeys(MODELS), **_run(pool, first, counter, limits[1])}
+    for _ in range(_CONSISTENCY_ROUNDS):
+        if not all(isinstance(fit, dict) for fit in fits.values()) or time.monotonic() > limits[0]:
+            break
+        gain = _REFIT_GAIN * _units(fits, noise)[2]
+        tasks = []
+        for name in _BY_COST:
+            fixed = MODELS[name]
+            # the best of the other optima as this model's start, if it promises the gain; else its own
+            starts = [{**_optimum(fits[other]), **fixed} for other in MODELS if other != name]
+            cost, start = min(((_ssr_at(s, record), i, s) for i, s in enumerate(starts)))[::2]
+            if cost >= _ssr(fits[name]) - gain:
+                start = None if _converged(fits[name]) else _optimum(fits[name])
+            key = None if start is None else (name, tuple(sorted(start.items())))
+            if key is not None and key not in tried:
+                tried.add(key)
+                tasks.append((name, {"start": start, **refit}))
+        if not tasks:
+            break
+        bar.set_description_str("diagnose: refitting from the other models' optima")
+        improved = False
+        for name, new in _run(pool, tasks, counter, limits[1]).items():
+            if isinstance(new, dict) and _ssr(new) < _ssr(fits[name]) - gain or (
+                    not _converged(fits[name]) and _converged(new) and _ssr(new) <= _ssr(fits[name]) + gain):
+                fits[name], improved = new, True
+        if not improved and not _disorder(fits, noise):
+            break
     return fits
 
 
@@ -530,7 +539,7 @@ def _calls(record, fits, growth, t_end, warnings):
             "evidence": evidence, "warnings": warnings}
 
 
-def _check_absent(record, fits, report, seed, workers, limit):
+def _check_absent(pool, record, fits, report, limit):
     """Each absent call of ``report`` checked by a fit at the resolution (module docstring, 6); undecided where
     that fit is not worse by FLOOR_LR.
 
@@ -564,8 +573,7 @@ def _check_absent(record, fits, report, seed, workers, limit):
                                "profile": False, "global_window": max(float(record.t[-1] - record.t[0]), 1e-9)}))
     if not tasks:
         return
-    with ProcessPool(min(workers, len(tasks)), payload=(record, seed, limit)) as pool:
-        held = _run(pool, tasks, SimpleNamespace(update=lambda n: None), limit)
+    held = _run(pool, tasks, SimpleNamespace(update=lambda n: None), limit)
     for effect, parameter in _PARAMETER.items():
         if effect not in models:
             continue

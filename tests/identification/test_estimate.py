@@ -242,8 +242,9 @@ def test_zero_input_with_J_known_fits_the_free_vibration_quickly():
 
 def test_the_wall_time_bound_stops_the_fit_with_its_best_point_and_says_so():
     rec = measured([mr.white(0.01)])
-    report = identify(rec.time, rec.M, rec.alpha, time_limit=0.5)
-    assert not report["converged"] and "wall-time bound of 0.5 s" in report["warnings"][0]
+    # a bound far below the fit's time on any machine (a whole fit of this record takes about 0.5 s)
+    report = identify(rec.time, rec.M, rec.alpha, time_limit=0.02)
+    assert not report["converged"] and "wall-time bound of 0.02 s" in report["warnings"][0]
     assert report["wall_s"] < 15.0 and all(np.isfinite(list(report["estimates"].values())))
 
 
