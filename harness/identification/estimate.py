@@ -31,7 +31,9 @@ Stages
    scan over alpha_0 with linear least squares on the equation filtered by a
    modulating function gives a first guess (biased, but near); the start
    state is then fitted (least squares, the guess held) on the record's
-   first quarter ``global_window``.
+   first quarter ``global_window``. Where freeplay or friction is free and
+   no start is given, the guess made without them (the linear model's) is
+   taken instead where it fits the record's beginning better.
 2. *Local*: ``scipy.optimize.least_squares`` (trust region, bounds) of the
    output error, the initial state included, on the first ``2*global_window``
    seconds, then on doubling lengths up to the whole record, each fit
@@ -1055,6 +1057,9 @@ def _estimate(record, fixed, start, options, runs):
     # The global search only where the guess leads to no fit at the noise level: of the record's beginning
     # (the first fit is then made from the search's point too, the better kept), or else of the whole
     # record (then the growing fits are made again from its point, the better kept).
+    if searched and not start:
+        guess = _plainer_start(record, guess, fixed, M_TS0, horizons[0])
+        scales = _scales(guess, record.input.moment, record.alpha)  # J's bounds and the box about the start
     problem, first = _growing_fits(record, [guess], smooth, M_TS0, horizons[:1], scales, options, runs)
     early = searched and not _at_noise_level(first[0], record, horizons[0])
     if early:
@@ -1108,6 +1113,26 @@ def _estimate(record, fixed, start, options, runs):
     report["warnings"][:0] = list(record.warnings)
     report["stages"] = {**stages, "seconds": time.perf_counter() - started}
     return report
+
+
+def _plainer_start(record, guess, fixed, M_TS0, samples):
+    """The guess, or the equation error's guess without freeplay and friction (the guess's state held),
+    whichever fits the record's first ``samples`` better: one simulation each.
+
+    The equation error's alpha_0 and M_TK0, biased by the noise, can put a
+    fit's start far from a record that has neither effect (or little of
+    them), where the least squares stops short and a global search would
+    follow; the start without them is the linear model's, nested in every
+    other.
+    """
+    none = {name: 0.0 for name in ("alpha_0", "M_TK0", "M_TS0") if name not in fixed}
+    if not none:
+        return guess
+    plain = equation_error_guess(record, {**fixed, **none})
+    plain.update({**_variables_of({**fixed, **none}), **{name: guess[name] for name in STATE_NAMES}})
+    head = record.head(samples)
+    costs = [_Problem(head, candidate, (), M_TS0).cost(np.empty(0)) for candidate in (guess, plain)]
+    return plain if costs[1] < costs[0] else guess
 
 
 def _global(record, guess, model_free, M_TS0, scales, options, runs, stages):
