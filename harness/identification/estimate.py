@@ -1125,7 +1125,9 @@ def _plainer_start(record, guess, fixed, M_TS0, samples):
     follow; the start without them is the linear model's, nested in every
     other.
     """
-    none = {name: 0.0 for name in ("alpha_0", "M_TK0", "M_TS0") if name not in fixed}
+    none = {name: 0.0 for name in ("alpha_0", "M_TK0") if name not in fixed}
+    if "M_TK0" in none and "M_TS0" not in fixed:  # (a fixed M_TK0 keeps the static friction it implies)
+        none["M_TS0"] = 0.0
     if not none:
         return guess
     plain = equation_error_guess(record, {**fixed, **none})
