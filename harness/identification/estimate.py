@@ -1045,7 +1045,9 @@ def _estimate(record, fixed, start, options, runs):
                          f"{', '.join(PARAMETER_NAMES[:5] + STATE_NAMES)}")
     stages = {"guess": _Problem(record, guess, (), M_TS0).parameters(())}
     state_free = [name for name in STATE_NAMES if name not in fixed]
-    if state_free:  # the start state by least squares on the record's first quarter window, the guess held
+    # The start state by least squares on the record's first quarter window, the guess held; not where the
+    # start gives it (a whole record's optimum: the first quarter's state would misfit the rest).
+    if state_free and not set(state_free) <= set(start):
         n = max(int(np.searchsorted(t, t[0] + 0.25 * options.global_window, side="right")), min(MIN_SAMPLES, t.size))
         runs.stage("start state")
         problem = _Problem(record.head(n), guess, state_free, M_TS0)
