@@ -136,7 +136,7 @@ _BY_COST = sorted(MODELS, key=_FREE.get, reverse=True)
 # The model that contains every other: its first fit has no global stage of its own (it starts from the
 # others' optima, which had theirs, in the refits); too poor a fit of it can only hide an effect, which
 # the checks of the absent calls catch, never make one appear.
-_BIGGEST = "both"
+_BIGGEST = max(_EFFECTS, key=lambda name: len(_EFFECTS[name]))
 _DOF = {"freeplay": 1, "dry_friction": 2}
 PRESENT_LR, ABSENT_LR = 25.0, 9.0
 # The record's resolution (module docstring, 5): shares of the angle's and of the moment's amplitude.

@@ -732,8 +732,8 @@ def _unchanged(problem, fit, runs):
     instead of a least squares (on a record whose wheel never sticks, every
     point of the profile).
     """
-    with runs.on(problem):
-        residual = runs.residuals([fit.x])[0]
+    residual = problem.residual(fit.x)  # here: one simulation needs no pool of workers
+    runs.bar.update(1)
     return fit if residual is not None and np.array_equal(residual, fit.fun) else None
 
 
