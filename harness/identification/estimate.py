@@ -81,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, signal, stats
 
-from ..analysis.artefacts import prepare_record
+from ..analysis.artefacts import prepare_record, spans_gap
 from ..analysis.noise_model import NoiseModel
 from ..model.luz_tar import luz
 from ..model.model import StepError
@@ -244,14 +244,15 @@ def equation_error_guess(record, fixed):
     scan up to max|a| it is then linear least squares in J, mu, k, M_TK0; the
     best alpha_0 is kept. sgn(a') and luz(a) come from a cubic Savitzky-Golay
     smoothing over 0.15 s, or a quarter of the angle's strongest period where
-    that is shorter (:func:`_detect_window`). The stuck intervals are not masked out: telling
-    them from slow slipping needs a velocity threshold, and on noisy records
-    every threshold tried misclassified half the samples and ruined J, while
-    unmasked sticking only errs by the friction moment (at most M_TS0) where
-    a' = a'' = 0. delta comes from the median net moment ``|M_w - k*luz(a,
-    alpha_0)|`` where |a'| is within three noise deviations of 0. Values are
-    clipped to the physical domain. The samples are taken as evenly spaced
-    (a gap only blurs the guess).
+    that is shorter; the modulating function spans 0.3 s, or one such period
+    where that is shorter (:func:`_strongest_period`). The stuck intervals
+    are not masked out: telling them from slow slipping needs a velocity
+    threshold, and on noisy records every threshold tried misclassified half
+    the samples and ruined J, while unmasked sticking only errs by the
+    friction moment (at most M_TS0) where a' = a'' = 0. delta comes from the
+    median net moment ``|M_w - k*luz(a, alpha_0)|`` where |a'| is within
+    three noise deviations of 0. Values are clipped to the physical domain.
+    The windows that hold a gap are left out.
 
     Parameters
     ----------
@@ -266,13 +267,18 @@ def equation_error_guess(record, fixed):
     """
     t, M, alpha = record.t, record.input.moment, record.alpha
     dt = float(np.median(np.diff(t)))
-    detect = _smoother(_detect_window(t, alpha) / dt, alpha.size)
+    period = _strongest_period(t, alpha)
+    detect = _smoother(min(_DETECT_WINDOW, 0.25 * period) / dt, alpha.size)
     a, v = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(2))
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
-    kernels = _modulating_kernels(min(_MODULATING_WINDOW / dt, alpha.size / 2), dt)
+    kernels = _modulating_kernels(min(min(_MODULATING_WINDOW, period) / dt, alpha.size / 2), dt)
+
+    # Only the windows without a gap: one across a gap joins two stretches as if they were one.
+    span = kernels[0].size - 1
+    whole = ~spans_gap(record.gaps, t[:-span], t[span:])
 
     def smooth(x, kernel=0):
-        return np.convolve(x, kernels[kernel], mode="valid")
+        return np.convolve(x, kernels[kernel], mode="valid")[whole]
 
     a_dot, a_ddot, moment, friction = smooth(alpha, 1), smooth(alpha, 2), smooth(M), smooth(np.sign(v))
     scan = [fixed["alpha_0"]] if "alpha_0" in fixed else np.linspace(0.0, float(np.max(np.abs(a))), 41)
@@ -297,11 +303,16 @@ def equation_error_guess(record, fixed):
     return guess
 
 
-def _detect_window(t, alpha):
-    """_DETECT_WINDOW (s), or a quarter of the angle's strongest period where that is shorter: the smoothing
-    must pass the motion (a cubic filter over 0.15 s flattened a 10 Hz swing, and the guess gave k = 0)."""
+def _strongest_period(t, alpha):
+    """The period (s) of the angle's strongest line (inf if it has none).
+
+    Both windows of the guess must pass the motion: a cubic filter over
+    0.15 s flattened a 10 Hz swing (the guess gave k = 0), and a modulating
+    function over 0.3 s, two periods of an 8 Hz swing, left the equation
+    little of the motion but its drift (J came out 150 times too small).
+    """
     line = dominant_frequency_share(t, alpha)[1]
-    return min(_DETECT_WINDOW, 0.5 * math.pi / line) if line > 0.0 else _DETECT_WINDOW
+    return 2.0 * math.pi / line if line > 0.0 else math.inf
 
 
 def _smoother(samples, size):

@@ -160,6 +160,31 @@ def measured(artefacts, omega_h=0.05, duration=6.0, two_sine=True):
     return mr.measure(mr.motion(MEASURED, moment, omega_h / OMEGA, duration), artefacts, seed=1)
 
 
+def test_the_guess_is_not_blurred_by_gaps():
+    """Two gaps of a tenth of the record each: the equation-error guess of a linear wheel within 3 %."""
+    linear = {**MEASURED, "alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}
+    moment = mr.two_sine((2.0, 1.0), (OMEGA, 1.7 * OMEGA), (0.0, 1.0))
+    rec = mr.measure(mr.motion(linear, moment, 0.05 / OMEGA, 6.0), [mr.white(0.01), mr.gaps(2, 0.1)], seed=1)
+    record = estimate.prepare_fit_record(rec.time, rec.M, rec.alpha)
+    assert np.sum(np.diff(record.t) > 1.5 * rec.sample_time) == 2
+    guess = estimate.equation_error_guess(record, {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0})
+    for name in ("J", "mu", "k"):
+        assert guess[name] == pytest.approx(linear[name], rel=0.03), name
+
+
+def test_the_guess_follows_a_fast_swing():
+    """An 8 Hz swing read by a 12-bit-per-revolution encoder: the modulating function spans one period of it
+    (over 0.3 s, two periods, the guess of J was 150 times too small)."""
+    fast = {"J": 0.055, "mu": 0.2, "k": 234.0, "alpha_0": 0.02, "M_TK0": 0.0, "M_TS0": 0.0}
+    omega = 0.74 * math.sqrt(fast["k"] / fast["J"])
+    true = mr.motion(fast, mr.sine(10.0, omega), 5.3e-4, 4.0, t_start=0.5)
+    rec = mr.measure(true, [mr.encoder(12, 2.0 * math.pi)], seed=1)
+    guess = estimate.equation_error_guess(estimate.prepare_fit_record(rec.time, rec.M, rec.alpha),
+                                          {"M_TK0": 0.0, "M_TS0": 0.0})
+    for name in ("J", "k", "alpha_0"):
+        assert guess[name] == pytest.approx(fast[name], rel=0.2), (name, guess[name])
+
+
 def test_a_sampled_continuous_moment_is_identified_within_its_intervals_at_chi2_about_n():
     rec = measured([mr.white(0.01)], omega_h=0.1)
     report = identify(rec.time, rec.M, rec.alpha)
