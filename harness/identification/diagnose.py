@@ -721,8 +721,10 @@ def _decide(effect, lr, estimate, intervals, resolution, misfit):
     misfit, LR above it; the same with the estimate below the resolution
     is undecided (_BELOW_RESOLUTION). Absent: the main interval below the
     ``resolution`` and either LR < ABSENT_LR or the estimate within three
-    of its standard errors of 0 (the staircase of a stick-slip fit can lift
-    LR a little where the linearised interval says nothing is there).
+    of its standard errors of 0, whatever LR: the kink of the friction law
+    at 0 lifts LR (to 40-50 on noisy records without friction) where the
+    interval says nothing is there, and :func:`_check_absent` refits the
+    model with the effect at the resolution before the call stands.
     """
     name, unit, size, unseen = _WORDS[effect]
     what = effect.replace("_", " ")
@@ -741,7 +743,7 @@ def _decide(effect, lr, estimate, intervals, resolution, misfit):
         return "undecided", (f"the record bounds {name} only below {ci[1]:.3g} {unit} (95 %), more than {size} "
                              f"({resolution:.3g} {unit})")
     centre, error = 0.5 * (ci[0] + ci[1]), (ci[1] - ci[0]) / (2.0 * 1.96)
-    if lr < PRESENT_LR and (lr < ABSENT_LR or (centre / error) ** 2 < ABSENT_LR):
+    if lr < ABSENT_LR or (centre / error) ** 2 < ABSENT_LR:
         return "absent", (f"{name} < {ci[1]:.3g} {unit} (95 %), below {size} ({resolution:.3g} {unit}); "
                           f"LR {lr:.1f}")
     return "undecided", f"weak evidence: LR {lr:.1f}, {name} in [{ci[0]:.3g}, {ci[1]:.3g}] {unit} (95 %)"
