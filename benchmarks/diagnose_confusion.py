@@ -52,7 +52,8 @@ CALLS = {True: "present", False: "absent", None: "undecided"}
 REASONS = {"below the record's resolution": "effect below the resolution", "did not converge": "fits not converged",
            "misfit": "misfit of the best model", "bounds": "interval wider than the resolution",
            "weak evidence": "weak evidence", "one side of 0": "angle on one side of 0",
-           "inside the fitted freeplay": "inside the freeplay", "no influence": "no influence",
+           "inside the fitted freeplay": "inside the freeplay",
+           "never meets a spring": "inside the freeplay", "no influence": "no influence",
            "hardly responds": "no response", "does not move": "no response"}
 CONFIDENT = 0.99
 BINS = (0.0, 0.9, 0.99, 1.0)

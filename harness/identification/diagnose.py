@@ -678,6 +678,11 @@ def _freeplay(t, M, alpha, fits, angles, test, best, context):
     elif not straddles:
         call, reason = "undecided", ("the angle stays on one side of 0: a freeplay cannot be told from an offset "
                                      "of the angle")
+    elif fit["estimates"]["k"] * amplitude < FRICTION_RESOLUTION * context["scales"]["moment"]:
+        call, reason = "undecided", (f"the wheel never meets a spring: the fitted k*A = "
+                                     f"{fit['estimates']['k'] * amplitude:.3g} N.m is below 5 % of the moment's "
+                                     f"amplitude (the angle stays inside a freeplay wider than its motion, or there "
+                                     f"is no spring): a freeplay cannot be told from a missing spring")
     else:
         call, reason = _decide("freeplay", lr, alpha_0, [ci], resolution, context["misfit"])
         if call == "present" and not reaches:

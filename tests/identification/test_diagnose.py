@@ -68,6 +68,8 @@ def test_motion_inside_the_freeplay_leaves_freeplay_undecided():
     assert np.max(np.abs(clean)) < TABLE1["alpha_0"]  # the premise
     report = diagnosis.diagnose(t, M, clean + np.random.default_rng(5).normal(0.0, SIGMA, t.size), held=True)
     assert report["freeplay"] is None and report["confidence"]["freeplay"] is None
+    reason = report["evidence"]["freeplay"]["reason"]
+    assert "missing spring" in reason or "freeplay edges" in reason, reason  # the why: no spring ever acts
     assert any(w.startswith("freeplay: ") for w in report["warnings"]), report["warnings"]
     assert report["dry_friction"] is not True
 
