@@ -273,9 +273,12 @@ def equation_error_guess(record, fixed):
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
     kernels = _modulating_kernels(min(min(_MODULATING_WINDOW, period) / dt, alpha.size / 2), dt)
 
-    # Only the windows without a gap: one across a gap joins two stretches as if they were one.
+    # Only the windows without a gap: one across a gap joins two stretches as if they were one (all of them
+    # where gaps leave too few: a blurred guess is still a start).
     span = kernels[0].size - 1
     whole = ~spans_gap(record.gaps, t[:-span], t[span:])
+    if np.count_nonzero(whole) < MIN_SAMPLES:
+        whole[:] = True
 
     def smooth(x, kernel=0):
         return np.convolve(x, kernels[kernel], mode="valid")[whole]

@@ -172,6 +172,18 @@ def test_the_guess_is_not_blurred_by_gaps():
         assert guess[name] == pytest.approx(linear[name], rel=0.03), name
 
 
+def test_a_record_gapped_more_often_than_the_guess_s_window_still_gets_a_guess():
+    """Six samples missing in every hundred, the window a period of 125 samples: every window holds a gap,
+    and the guess uses them all (J within a factor 3, not the floor of a guess made of no rows)."""
+    linear = {**MEASURED, "alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0}
+    rec = mr.measure(mr.motion(linear, mr.sine(2.0, OMEGA), 0.05 / OMEGA, 6.0), [mr.white(0.01)], seed=1)
+    keep = np.arange(rec.time.size) % 100 < 94
+    record = estimate.prepare_fit_record(rec.time[keep], rec.M[keep], rec.alpha[keep])
+    assert len(record.gaps) == 30
+    guess = estimate.equation_error_guess(record, {"alpha_0": 0.0, "M_TK0": 0.0, "M_TS0": 0.0})
+    assert linear["J"] / 3.0 < guess["J"] < 3.0 * linear["J"], guess["J"]
+
+
 def test_the_guess_follows_a_fast_swing():
     """An 8 Hz swing read by a 12-bit-per-revolution encoder: the modulating function spans one period of it
     (over 0.3 s, two periods, the guess of J was 150 times too small)."""
