@@ -69,8 +69,9 @@ the record cannot show:
 6. *Calls.* An effect is **present** when LR > PRESENT_LR (25: five standard
    deviations of one parameter), its estimate's interval is above 0 (95 %),
    the estimate is above the floor, and it acts (the fitted motion reaches
-   beyond the freeplay edges); LR above the floor but the estimate below it
-   is undecided, "the effect is below the record's resolution". It is
+   beyond the freeplay edges); LR above PRESENT_LR (or the estimate three
+   standard errors above 0) but the estimate below the floor is undecided,
+   "the effect is below the record's resolution". It is
    **absent** when the record bounds it (95 %) below the floor, with LR or
    the estimate's own significance below ABSENT_LR (9), the best model
    determines J and k, and the model with the effect held at the floor
@@ -724,20 +725,23 @@ def _decide(effect, lr, estimate, intervals, resolution, misfit):
     influence. Present: LR > PRESENT_LR, some interval above 0, the
     ``estimate`` (alpha_0; M_TK0) at or above the ``resolution`` and, with a
     misfit, LR above it; the same with the estimate below the resolution
-    is undecided (_BELOW_RESOLUTION). Absent: the main interval below the
-    ``resolution`` and either LR < ABSENT_LR or the estimate within three
-    of its standard errors of 0, whatever LR: the kink of the friction law
-    at 0 lifts LR (to 40-50 on noisy records without friction) where the
-    interval says nothing is there, and :func:`_check_absent` refits the
-    model with the effect at the resolution before the call stands.
+    is undecided (_BELOW_RESOLUTION), as is an estimate three standard
+    errors above 0 and bounded below the resolution whatever LR. Absent:
+    the main interval below the ``resolution`` and either LR < ABSENT_LR
+    or the estimate within three of its standard errors of 0, whatever LR:
+    the kink of the friction law at 0 lifts LR (to 40-50 on noisy records
+    without friction) where the interval says nothing is there, and
+    :func:`_check_absent` refits the model with the effect at the
+    resolution before the call stands.
     """
     name, unit, size, unseen = _WORDS[effect]
     what = effect.replace("_", " ")
     ci = intervals[0]
+    below = (f"{_BELOW_RESOLUTION}: LR {lr:.0f}, but {name} = {estimate:.3g} {unit} is below {size} "
+             f"({resolution:.3g} {unit})")
     if lr > PRESENT_LR and any(i is not None and i[0] > 0.0 for i in intervals) and (misfit is None or lr > misfit):
         if estimate < resolution:
-            return "undecided", (f"{_BELOW_RESOLUTION}: LR {lr:.0f}, but {name} = {estimate:.3g} {unit} is below "
-                                 f"{size} ({resolution:.3g} {unit})")
+            return "undecided", below
         return "present", (f"LR {lr:.0f} > {PRESENT_LR:g}, the estimate above 0 (95 %) and above {size}: the record "
                            f"needs the {what}")
     if misfit is not None:
@@ -751,7 +755,7 @@ def _decide(effect, lr, estimate, intervals, resolution, misfit):
     if lr < ABSENT_LR or (centre / error) ** 2 < ABSENT_LR:
         return "absent", (f"{name} < {ci[1]:.3g} {unit} (95 %), below {size} ({resolution:.3g} {unit}); "
                           f"LR {lr:.1f}")
-    return "undecided", f"weak evidence: LR {lr:.1f}, {name} in [{ci[0]:.3g}, {ci[1]:.3g}] {unit} (95 %)"
+    return "undecided", below  # significant (three standard errors above 0), bounded below the resolution
 
 
 def _confidence(effect, found, n_eff):

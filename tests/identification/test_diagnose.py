@@ -133,13 +133,16 @@ def test_cli_bad_column_is_one_line_and_exit_2(tmp_path, capsys):
     assert "no column 'torque'" in err and err.count("\n") == 1
 
 
-@pytest.mark.parametrize("interval, call, phrase", [
-    ((-0.001, 0.005), "absent", "below 5 % of the moment's amplitude"),  # LR 40, nothing the interval resolves
-    ((0.001, 0.005), "undecided", "below the record's resolution"),  # significant, but smaller than the record resolves
-    ((-0.001, 0.08), "undecided", "bounds M_TK0 only below 0.08"),  # the interval reaches past the resolution
+@pytest.mark.parametrize("lr, interval, call, phrase", [
+    (40.0, (-0.001, 0.005), "absent", "below 5 % of the moment's amplitude"),  # nothing the interval resolves
+    (40.0, (0.002, 0.004), "undecided", "below the record's resolution"),  # significant, smaller than resolved
+    (15.0, (0.002, 0.004), "undecided", "below the record's resolution"),  # the same short of PRESENT_LR
+    (15.0, (0.001, 0.005), "absent", "below 5 % of the moment's amplitude"),  # within 3 standard errors of 0
+    (40.0, (-0.001, 0.08), "undecided", "bounds M_TK0 only below 0.08"),  # the interval reaches past it
+    (40.0, (0.06, 0.09), "present", "the record needs the dry friction"),
 ])
-def test_a_large_likelihood_ratio_alone_decides_nothing_the_interval_does_not_resolve(interval, call, phrase):
-    """The decision table of module docstring 6 at LR 40 (> PRESENT_LR) and a resolution of 0.05 N.m."""
+def test_the_decision_table_follows_the_interval_and_the_resolution_not_lr_alone(lr, interval, call, phrase):
+    """The decision table of module docstring 6 at a resolution of 0.05 N.m."""
     estimate = 0.5 * sum(interval)
-    found = diagnosis._decide("dry_friction", 40.0, estimate, [interval, None], 0.05, None)
+    found = diagnosis._decide("dry_friction", lr, estimate, [interval, None], 0.05, None)
     assert found[0] == call and phrase in found[1], found
