@@ -25,8 +25,12 @@ the record cannot show:
    least as well (its optimum can be the other's): the sums of squares must
    be ordered so, within ORDER_TOLERANCE units of the likelihood ratio.
    Where refitting (at most _CONSISTENCY_ROUNDS rounds, none started after
-   REFIT_SHARE of the time limit) leaves them out of order, or a fit that decides an effect has not
-   converged, the effect is undecided: "fits did not converge".
+   REFIT_SHARE of the time limit) leaves them out of order, the effect is
+   undecided: "fits did not converge"; so too where a fit that decides it
+   stopped short of its optimum and converging could overturn the call
+   (a fit stopped short fits at most as well as its optimum: the model with
+   the effect stopped short leaves LR a lower bound, so a present call
+   stands, the model without it an upper bound, so an absent call stands).
 3. *Chaos.* Where the fitted motion is chaotic (a change of 1e-6 in J grows
    more than tenfold after the first two seconds) an output-error fit of
    the whole record is hopeless; the models are refitted to the record up
@@ -511,7 +515,7 @@ def _calls(record, fits, growth, t_end, warnings):
     best = _best(fits, noise)
     sigma = noise.sigma
     context = {"scales": {"angle": _amplitude(angles[best]), "moment": _amplitude(M)}, "noise": noise,
-               "widen": math.sqrt(n / n_eff), "unconverged": _unconverged(fits, noise)}
+               "widen": math.sqrt(n / n_eff), "unconverged": _unconverged(fits, noise), "chaotic": chaotic}
     residual_sigma = math.sqrt(ssr["both"] / max(n - _FREE["both"], 1))
     # A best model that leaves more than the noise: what it leaves unexplained, in the LR's units.
     context["misfit"] = None
@@ -594,9 +598,12 @@ def _undecide(report, effect, reason):
     report["warnings"].append(f"{effect.replace('_', ' ')}: {reason}")
 
 
+_STOPPED_SHORT = "its least squares stopped before converging"
+
+
 def _unconverged(fits, noise):
     """Model name -> why its fit cannot be used (not converged, or worse than a model it contains)."""
-    out = {name: "its least squares stopped before converging" for name, fit in fits.items() if not _converged(fit)}
+    out = {name: _STOPPED_SHORT for name, fit in fits.items() if not _converged(fit)}
     for small, big in _disorder(fits, noise):
         out.setdefault(big, f"it fits worse than the {small} model it contains (sum of squares "
                             f"{_ssr(fits[big]):.4g} against {_ssr(fits[small]):.4g} rad^2)")
@@ -654,12 +661,29 @@ def _widened(estimate, ci, factor):
     return [estimate - factor * (estimate - ci[0]), estimate + factor * (ci[1] - estimate)]
 
 
-def _not_converged(test, context):
-    """The reason an effect's test cannot be used, or None: a fit it compares did not converge."""
-    for name in (test["with"], test["without"]):
-        if name in context["unconverged"]:
-            return f"fits did not converge: the {name} model's fit cannot be used ({context['unconverged'][name]})"
+def _not_converged(test, context, call):
+    """The reason ``call`` ("present" or "absent") from an effect's test cannot stand, or None: a fit it compares
+    did not converge, and converging could overturn the call.
+
+    A least squares stopped short of its optimum fits at most as well as
+    the optimum: where the model with the effect stopped short, LR is a
+    lower bound (a present call stands); where the model without it did,
+    an upper bound (an absent call stands). A fit worse than a model it
+    contains, and any unconverged fit of a chaotic record (whose LR is the
+    smaller of two contexts), stand for nothing.
+    """
+    for name, bound in ((test["with"], "present"), (test["without"], "absent")):
+        why = context["unconverged"].get(name)
+        if why is None or (why == _STOPPED_SHORT and call == bound and not context["chaotic"]):
+            continue
+        return f"fits did not converge: the {name} model's fit cannot be used ({why})"
     return None
+
+
+def _standing(call, reason, test, context):
+    """{"call", "reason"}: the call, or undecided where the fits it rests on did not converge (:func:`_not_converged`)."""
+    unusable = _not_converged(test, context, call) if call != "undecided" else None
+    return {"call": "undecided", "reason": unusable} if unusable else {"call": call, "reason": reason}
 
 
 def _freeplay(t, M, alpha, fits, angles, test, best, context):
@@ -673,10 +697,7 @@ def _freeplay(t, M, alpha, fits, angles, test, best, context):
     found = {"alpha_0": alpha_0, "alpha_0_ci95": ci, **_evidence(test), "resolution": resolution,
              "reaches_edges": reaches, "restoring_moment": _restoring_moment(t, M, alpha, fits[best], alpha_0,
                                                                              amplitude)}
-    unusable = _not_converged(test, context)
-    if unusable:
-        call, reason = "undecided", unusable
-    elif not straddles:
+    if not straddles:
         call, reason = "undecided", ("the angle stays on one side of 0: a freeplay cannot be told from an offset "
                                      "of the angle")
     elif fit["estimates"]["k"] * amplitude < FRICTION_RESOLUTION * context["scales"]["moment"]:
@@ -689,7 +710,7 @@ def _freeplay(t, M, alpha, fits, angles, test, best, context):
         if call == "present" and not reaches:
             call, reason = "undecided", ("the angle stays inside the fitted freeplay: amplitude too small to reach "
                                          "the freeplay edges, freeplay cannot be told from a missing spring")
-    return {"call": call, "reason": reason, **found}
+    return {**_standing(call, reason, test, context), **found}
 
 
 def _friction(t, M, alpha, fits, angles, test, context):
@@ -702,12 +723,8 @@ def _friction(t, M, alpha, fits, angles, test, context):
              "resolution": resolution,
              "stick_phases": _stick_phases(t, alpha, angles[test["with"]], angles[without], context["noise"].sigma),
              "static_friction_acts_above": _reversal_moment(M, angles[without], fits[without])}
-    unusable = _not_converged(test, context)
-    if unusable:
-        call, reason = "undecided", unusable
-    else:
-        call, reason = _decide("dry_friction", lr, M_TK0, [ci, ci_static], resolution, context["misfit"])
-    return {"call": call, "reason": reason, **found}
+    call, reason = _decide("dry_friction", lr, M_TK0, [ci, ci_static], resolution, context["misfit"])
+    return {**_standing(call, reason, test, context), **found}
 
 
 # Each effect's parameter, unit and resolution in words, for the calls' reasons.

@@ -269,7 +269,7 @@ def equation_error_guess(record, fixed):
     dt = float(np.median(np.diff(t)))
     period = _strongest_period(t, alpha)
     detect = _smoother(min(_DETECT_WINDOW, 0.25 * period) / dt, alpha.size)
-    a, v = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(2))
+    a, v, acceleration = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(3))
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
     kernels = _modulating_kernels(min(min(_MODULATING_WINDOW, period) / dt, alpha.size / 2), dt)
 
@@ -298,7 +298,9 @@ def equation_error_guess(record, fixed):
     # exact solver's cost grows with it (a single-frequency record leaves J free to go to 0).
     guess["J"] = max(guess["J"], guess["k"] * (10.0 * dt / math.pi) ** 2, guess["mu"] * 10.0 * dt / math.pi, 1e-12)
     stuck = np.abs(v) <= 3.0 * v_noise
-    net = np.abs(M - guess["k"] * luz(a, guess["alpha_0"]))[stuck]
+    # the friction's share of the moment where the wheel is at rest or turns back (inertia and damping taken
+    # out: at a reversal J a'' is largest, and counted in, it made M_TS0 up to 50 times too large)
+    net = np.abs(M - guess["J"] * acceleration - guess["mu"] * v - guess["k"] * luz(a, guess["alpha_0"]))[stuck]
     held = float(np.percentile(net, 50)) if net.size else 0.0
     guess["delta"] = max(held - guess["M_TK0"], 0.1 * guess["M_TK0"])
     guess.update(alpha_start=float(a[0]), alpha_dot_start=float(v[0]))

@@ -146,3 +146,19 @@ def test_the_decision_table_follows_the_interval_and_the_resolution_not_lr_alone
     estimate = 0.5 * sum(interval)
     found = diagnosis._decide("dry_friction", lr, estimate, [interval, None], 0.05, None)
     assert found[0] == call and phrase in found[1], found
+
+
+@pytest.mark.parametrize("stopped, why, call, chaotic, stands", [
+    ("friction", "stopped", "present", False, True),  # LR a lower bound: present stands
+    ("friction", "stopped", "absent", False, False),  # converging could raise LR past the absent bound
+    ("linear", "stopped", "absent", False, True),  # LR an upper bound: absent stands
+    ("linear", "stopped", "present", False, False),
+    ("friction", "worse than linear", "present", False, False),  # a fit worse than one it contains: nothing
+    ("friction", "stopped", "present", True, False),  # chaotic: LR is the smaller of two contexts
+])
+def test_a_fit_stopped_short_leaves_only_the_calls_it_bounds(stopped, why, call, chaotic, stands):
+    """Test "linear -> friction": which calls an unconverged fit can overturn (module docstring 2)."""
+    reason = diagnosis._STOPPED_SHORT if why == "stopped" else why
+    context = {"unconverged": {stopped: reason}, "chaotic": chaotic}
+    found = diagnosis._not_converged({"with": "friction", "without": "linear"}, context, call)
+    assert (found is None) is stands, found
