@@ -184,6 +184,16 @@ def test_a_record_gapped_more_often_than_the_guess_s_window_still_gets_a_guess()
     assert linear["J"] / 3.0 < guess["J"] < 3.0 * linear["J"], guess["J"]
 
 
+def test_the_guess_of_static_friction_leaves_the_inertia_out():
+    """A wheel swung at 0.8 omega_0 through velocity reversals, where J a'' is largest: the guess of M_TS0
+    from the moment at rest and at reversals within 30 % of the truth (with the inertia counted in: 26 times)."""
+    friction = {"J": 0.3, "mu": 0.5, "k": 100.0, "alpha_0": 0.0, "M_TK0": 0.1, "M_TS0": 0.13}
+    omega = 0.8 * math.sqrt(friction["k"] / friction["J"])
+    rec = mr.measure(mr.motion(friction, mr.sine(2.0, omega), 2e-3, 6.0, t_start=1.0), [mr.white(0.003)], seed=1)
+    guess = estimate.equation_error_guess(estimate.prepare_fit_record(rec.time, rec.M, rec.alpha), {"alpha_0": 0.0})
+    assert guess["M_TK0"] + guess["delta"] == pytest.approx(friction["M_TS0"], rel=0.3)
+
+
 def test_the_guess_follows_a_fast_swing():
     """An 8 Hz swing read by a 12-bit-per-revolution encoder: the modulating function spans one period of it
     (over 0.3 s, two periods, the guess of J was 150 times too small)."""
