@@ -245,11 +245,12 @@ def equation_error_guess(record, fixed):
     best alpha_0 is kept. sgn(a') and luz(a) come from a cubic Savitzky-Golay
     smoothing over 0.15 s, or a quarter of the angle's strongest period where
     that is shorter; the modulating function spans 0.3 s, or one such period
-    where that is shorter (:func:`_strongest_period`). The stuck intervals
-    are not masked out: telling them from slow slipping needs a velocity
-    threshold, and on noisy records every threshold tried misclassified half
-    the samples and ruined J, while unmasked sticking only errs by the
-    friction moment (at most M_TS0) where a' = a'' = 0. delta comes from the
+    where that is shorter (:func:`_strongest_period`), and at most half the
+    longest stretch between gaps. The stuck intervals are not masked out:
+    telling them from slow slipping needs a velocity threshold, and on noisy
+    records every threshold tried misclassified half the samples and ruined
+    J, while unmasked sticking only errs by the friction moment (at most
+    M_TS0) where a' = a'' = 0. delta comes from the
     median net moment ``|M_w - k*luz(a, alpha_0)|`` where |a'| is within
     three noise deviations of 0. Values are clipped to the physical domain.
     The windows that hold a gap are left out.
@@ -271,7 +272,9 @@ def equation_error_guess(record, fixed):
     detect = _smoother(min(_DETECT_WINDOW, 0.25 * period) / dt, alpha.size)
     a, v, acceleration = (signal.savgol_filter(alpha, *detect, deriv=d, delta=dt) for d in range(3))
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
-    kernels = _modulating_kernels(min(min(_MODULATING_WINDOW, period) / dt, alpha.size / 2), dt)
+    first, end = longest_stretch(t, record.gaps)  # a window fits between the gaps
+    window = min(_MODULATING_WINDOW, period, 0.5 * (t[end - 1] - t[first]))
+    kernels = _modulating_kernels(min(window / dt, alpha.size / 2), dt)
 
     # Only the windows without a gap: one across a gap joins two stretches as if they were one (all of them
     # where gaps leave too few: a blurred guess is still a start).

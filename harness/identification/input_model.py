@@ -174,15 +174,32 @@ def _smoothed(t, M, noise, omega):
 
 
 def dominant_frequency_share(t, M):
-    """Share of the input's power (its mean removed) within 3 bins of its strongest line, and that line (rad/s)."""
-    m = M - M.mean()
+    """Share of the input's power (its mean removed) within 3 bins of its strongest line, and that line (rad/s).
+
+    The samples are placed on the grid of the typical step, the rows a gap
+    leaves out at 0: the spectrum of the samples as if evenly spaced puts
+    every line where the missing share of the rows moves it (a sine with a
+    third of its rows missing read 2/3 of its frequency).
+    """
+    dt = float(np.median(np.diff(t)))
+    m = _on_grid(t, M - M.mean(), dt)
     power = np.abs(np.fft.rfft(m * np.hanning(m.size))) ** 2
     total = float(power.sum())
     if total == 0.0:
         return 0.0, 0.0
     peak = int(np.argmax(power))
     share = float(power[max(peak - 3, 0):peak + 4].sum()) / total
-    return share, 2.0 * math.pi * peak / (m.size * float(np.median(np.diff(t))))
+    return share, 2.0 * math.pi * peak / (m.size * dt)
+
+
+def _on_grid(t, x, dt):
+    """``x`` at the nearest points of the grid t[0] + i*dt, 0 where no sample falls (x itself if none is missing)."""
+    index = np.rint((t - t[0]) / dt).astype(np.int64)
+    if index[-1] + 1 == t.size:
+        return x
+    grid = np.zeros(int(index[-1]) + 1)
+    grid[index] = x
+    return grid
 
 
 # --- the lines model ------------------------------------------------------------------

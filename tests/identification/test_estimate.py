@@ -194,6 +194,20 @@ def test_the_guess_of_static_friction_leaves_the_inertia_out():
     assert guess["M_TK0"] + guess["delta"] == pytest.approx(friction["M_TS0"], rel=0.3)
 
 
+def test_a_sine_with_a_third_of_its_rows_missing_is_fitted_whole():
+    """20 gaps of 50 rows in every 150: the moment is still read as one sine (its spectrum on the grid of the
+    step, the gaps at 0; as if evenly spaced the line read 2/3 of its frequency and only the longest stretch,
+    100 rows, was fitted), and the fit of all 2037 rows finds the wheel."""
+    wheel = {**MEASURED, "M_TK0": 0.0, "M_TS0": 0.0}
+    rec = mr.measure(mr.motion(wheel, mr.sine(2.0, OMEGA), 0.05 / OMEGA, 6.0), [mr.white(0.01)], seed=1)
+    keep = np.arange(rec.time.size) % 150 < 100
+    report = identify(rec.time[keep], rec.M[keep], rec.alpha[keep], fixed={"M_TK0": 0.0, "M_TS0": 0.0})
+    assert report["record"]["input"]["lines"] == [pytest.approx(OMEGA, rel=1e-6)]
+    assert report["residual"]["samples"] == np.count_nonzero(keep) and len(report["record"]["gaps"]) == 20
+    for name in ("J", "k", "alpha_0"):
+        assert report["estimates"][name] == pytest.approx(wheel[name], rel=0.1), name
+
+
 def test_the_guess_follows_a_fast_swing():
     """An 8 Hz swing read by a 12-bit-per-revolution encoder: the modulating function spans one period of it
     (over 0.3 s, two periods, the guess of J was 150 times too small)."""
