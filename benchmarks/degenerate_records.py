@@ -14,8 +14,8 @@ response to a sine, sampled at 5 ms, white noise of 1 % of its amplitude),
 then damaged: the issue's list (one outlier 1e308, 3 rows, alpha
 identically 0, times near 1e300, a step of 1e-300 s, zero input with a
 moving angle, a stuck wheel, NaN rows, duplicated and decreasing stamps, a
-mostly-outlier record, a huge gap) and more (noise in both columns, a gap
-near the start, an angle in degrees). ``identify`` and ``diagnose`` run
+mostly-outlier record, a huge gap) and more (a gap of a day, noise in both
+columns, a gap near the start, an angle in degrees). ``identify`` and ``diagnose`` run
 with ``--no-progress``; their rows show the calls (diagnose) or the
 residual (identify).
 """
@@ -94,10 +94,12 @@ def _two_sines(record):
     return dict(record, M_w=M, alpha=GAIN * M)
 
 
-def _huge_gap(record):
-    t = record["time"]
-    far = dict(record, time=t + t[-1] + 1000.0)
-    return {name: np.concatenate([record[name], far[name]]) for name in record}
+def _huge_gap(seconds):
+    def gapped(record):
+        t = record["time"]
+        far = dict(record, time=t + t[-1] + seconds)
+        return {name: np.concatenate([record[name], far[name]]) for name in record}
+    return gapped
 
 
 def _rows_text(path, record, edit):
@@ -122,8 +124,9 @@ RECORDS = {
     "a duplicated row": damaged(_duplicated),
     "decreasing time stamps": damaged(_decreasing),
     "mostly outliers (60 % spikes)": damaged(_mostly_outliers),
-    "a huge gap (1000 s between two halves)": damaged(_huge_gap),
+    "a huge gap (1000 s between two halves)": damaged(_huge_gap(1000.0)),
     # more
+    "a gap of a day between two halves": damaged(_huge_gap(86400.0)),
     "one row": damaged(lambda r: {name: x[:1] for name, x in r.items()}),
     "19 rows": damaged(lambda r: {name: x[:19] for name, x in r.items()}),
     "a burst of ten 1e308": damaged(_set("alpha", slice(2000, 2010), 1e308)),

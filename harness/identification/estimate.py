@@ -250,10 +250,11 @@ def equation_error_guess(record, fixed):
     telling them from slow slipping needs a velocity threshold, and on noisy
     records every threshold tried misclassified half the samples and ruined
     J, while unmasked sticking only errs by the friction moment (at most
-    M_TS0) where a' = a'' = 0. delta comes from the
-    median net moment ``|M_w - k*luz(a, alpha_0)|`` where |a'| is within
-    three noise deviations of 0. Values are clipped to the physical domain.
-    The windows that hold a gap are left out.
+    M_TS0) where a' = a'' = 0. delta comes from the median of what is left
+    for friction, ``|M_w - J a'' - mu a' - k*luz(a, alpha_0)|``, where |a'|
+    is within three noise deviations of 0 (at rest and at reversals).
+    Values are clipped to the physical domain. The windows that hold a gap
+    are left out.
 
     Parameters
     ----------
@@ -274,7 +275,7 @@ def equation_error_guess(record, fixed):
     v_noise = record.noise.sigma * np.linalg.norm(signal.savgol_coeffs(*detect, deriv=1, delta=dt))
     first, end = longest_stretch(t, record.gaps)  # a window fits between the gaps
     window = min(_MODULATING_WINDOW, period, 0.5 * (t[end - 1] - t[first]))
-    kernels = _modulating_kernels(min(window / dt, alpha.size / 2), dt)
+    kernels = _modulating_kernels(window / dt, dt)
 
     # Only the windows without a gap: one across a gap joins two stretches as if they were one (all of them
     # where gaps leave too few: a blurred guess is still a start).

@@ -60,6 +60,8 @@ TINY_STEP = 1e-3
 # residual's own scatter (this many of sqrt(2/N)).
 LINES_MARGIN = 3.0
 # A clean column is explained to this share of its spread (rounding of the samples, of the fit).
+# The least share of the grid of the step that the samples may fill for their spectrum to be read on it.
+GRID_SHARE = 0.25
 CLEAN_SHARE = 1e-9
 
 
@@ -193,9 +195,11 @@ def dominant_frequency_share(t, M):
 
 
 def _on_grid(t, x, dt):
-    """``x`` at the nearest points of the grid t[0] + i*dt, 0 where no sample falls (x itself if none is missing)."""
+    """``x`` at the nearest points of the grid t[0] + i*dt, 0 where no sample falls; x itself where none is
+    missing, or where the gaps are most of the span (GRID_SHARE): the spectrum of a grid mostly empty says no
+    more than the samples' own, and a gap of a day at 1 ms would make it of 1e8 points."""
     index = np.rint((t - t[0]) / dt).astype(np.int64)
-    if index[-1] + 1 == t.size:
+    if index[-1] + 1 == t.size or index[-1] + 1 > t.size / GRID_SHARE:
         return x
     grid = np.zeros(int(index[-1]) + 1)
     grid[index] = x

@@ -294,6 +294,19 @@ def test_an_outlier_of_1e308_is_left_out_and_the_fit_is_honest():
     assert report["converged"] and report["estimates"]["k"] == pytest.approx(MEASURED["k"], rel=0.01)
 
 
+def test_a_gap_of_days_leaves_the_longest_stretch_fitted_at_once():
+    """Two halves 1e6 s apart (a day's gap at 2 ms would be 4e7 steps of grid): the fit of the longest stretch,
+    no spectrum of the whole span."""
+    rec = measured([mr.white(0.01)], two_sine=False, duration=3.0)
+    t = rec.time.copy()
+    t[t.size // 2:] += 1e6
+    started = time.perf_counter()
+    report = identify(t, rec.M, rec.alpha, profile=False)
+    assert time.perf_counter() - started < 30.0
+    assert report["residual"]["samples"] == t.size - t.size // 2
+    assert any("only the longest stretch" in w for w in report["warnings"]), report["warnings"]
+
+
 def test_zero_input_with_J_known_fits_the_free_vibration_quickly():
     t, M, alpha = _degenerate("zero input")
     report = identify(t, M, alpha, fixed={"J": MEASURED["J"]}, time_limit=50.0)
